@@ -1,0 +1,7 @@
+add_executable(bplbm-mpi bplbm-mpi.cpp)
+target_link_libraries(bplbm-mpi PRIVATE bplbm_scenes PkgConfig::PETSC MPI::MPI_CXX)
+set_target_properties(bplbm-mpi PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+
+add_executable(stream-copy stream-copy.cpp)
+target_link_libraries(stream-copy PRIVATE MPI::MPI_CXX)
+set_target_properties(stream-copy PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -1,0 +1,228 @@
+// bplbm-mpi: mpirun -np N bplbm-mpi FILE.cfg [--set section.key=value ...] [--restart CHECKPOINT.h5] [PETSc options]
+//
+// Thin driver: parse the command line and the input, build the scene, run it (SPEC §2).
+#include <mpi.h>
+#include <petscsys.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "bplbm/core/config.hpp"
+#include "bplbm/core/error.hpp"
+#include "bplbm/core/log.hpp"
+#include "bplbm/run/simulation.hpp"
+#include "bplbm/scenes/scene.hpp"
+#include "bplbm/scenes/schema.hpp"
+
+namespace {
+
+using namespace bplbm;
+
+const char* kUsage =
+    "usage: mpirun -np N bplbm-mpi FILE.cfg [--set section.key=value ...] [--restart CHECKPOINT.h5] [PETSc options]\n"
+    "       bplbm-mpi --help | --help-keys\n"
+    "Input keys are documented in inputs/README.md (bplbm-mpi --help-keys prints the table).\n";
+
+struct CommandLine {
+  std::string input;
+  std::vector<core::Override> overrides;
+  std::string restart;
+  bool help = false, help_keys = false;
+  std::string error;                // first problem found
+  std::vector<char*> petsc_args;    // argv[0] and the PETSc options
+};
+
+CommandLine parse_command_line(int argc, char** argv) {
+  CommandLine cl;
+  cl.petsc_args.push_back(argv[0]);
+  for (int a = 1; a < argc; ++a) {
+    const std::string arg = argv[a];
+    auto value_of = [&](const char* name) -> std::string {
+      if (a + 1 >= argc) {
+        if (cl.error.empty()) cl.error = std::string(name) + " needs a value";
+        return "";
+      }
+      return argv[++a];
+    };
+    if (arg == "--help" || arg == "-h") {
+      cl.help = true;
+    } else if (arg == "--help-keys") {
+      cl.help_keys = true;
+    } else if (arg == "--set") {
+      const int index = a;
+      const std::string v = value_of("--set");
+      if (!v.empty()) {
+        try {
+          cl.overrides.push_back(core::parse_set_argument(v, index));
+        } catch (const core::InputError& e) {
+          if (cl.error.empty()) cl.error = e.what();
+        }
+      }
+    } else if (arg.rfind("--set=", 0) == 0) {
+      try {
+        cl.overrides.push_back(core::parse_set_argument(arg.substr(6), a));
+      } catch (const core::InputError& e) {
+        if (cl.error.empty()) cl.error = e.what();
+      }
+    } else if (arg == "--restart") {
+      cl.restart = value_of("--restart");
+    } else if (arg.rfind("--", 0) == 0) {
+      if (cl.error.empty()) cl.error = "unknown option '" + arg + "'";
+    } else if (arg.rfind("-", 0) == 0 && arg.size() > 1) {
+      // A PETSc option, possibly with a value that does not start with '-'.
+      cl.petsc_args.push_back(argv[a]);
+      if (a + 1 < argc && argv[a + 1][0] != '-' && std::string(argv[a + 1]).find(".cfg") == std::string::npos) {
+        cl.petsc_args.push_back(argv[++a]);
+      }
+    } else if (cl.input.empty()) {
+      cl.input = arg;
+    } else if (cl.error.empty()) {
+      cl.error = "more than one input file given ('" + cl.input + "' and '" + arg + "')";
+    }
+  }
+  if (cl.error.empty() && cl.input.empty() && !cl.help && !cl.help_keys) cl.error = "no input file given";
+  return cl;
+}
+
+/// Rank 0 reads the input file and broadcasts it, so that every rank parses the same bytes. Collective.
+std::string read_input(const std::string& path) {
+  int rank = 0;
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  std::string text;
+  long long size = -1;
+  std::string why;
+  if (rank == 0) {
+    std::error_code ec;
+    if (std::filesystem::is_directory(path, ec)) {
+      why = "is a directory";
+    } else {
+      std::ifstream in(path, std::ios::binary);
+      if (!in) {
+        why = std::filesystem::exists(path, ec) ? "cannot be read" : "does not exist";
+      } else {
+        std::ostringstream ss;
+        ss << in.rdbuf();
+        text = ss.str();
+        size = static_cast<long long>(text.size());
+      }
+    }
+  }
+  MPI_Bcast(&size, 1, MPI_LONG_LONG, 0, MPI_COMM_WORLD);
+  if (size < 0) {
+    int n = static_cast<int>(why.size());
+    MPI_Bcast(&n, 1, MPI_INT, 0, MPI_COMM_WORLD);
+    why.resize(static_cast<std::size_t>(n));
+    MPI_Bcast(why.data(), n, MPI_CHAR, 0, MPI_COMM_WORLD);
+    throw core::IoError("input file '" + path + "' " + why);
+  }
+  text.resize(static_cast<std::size_t>(size));
+  MPI_Bcast(text.data(), static_cast<int>(size), MPI_CHAR, 0, MPI_COMM_WORLD);
+  return text;
+}
+
+/// Rank 0 creates the output directory and checks that it can write there. Collective.
+void prepare_output_dir(const core::Config& cfg) {
+  const std::string dir = cfg.string("output.dir");
+  int ok = 1;
+  std::string why;
+  if (core::is_root()) {
+    std::error_code ec;
+    std::filesystem::create_directories(dir, ec);
+    if (ec) {
+      ok = 0;
+      why = ec.message();
+    } else {
+      const std::string probe = dir + "/.bplbm-write-test";
+      std::FILE* f = std::fopen(probe.c_str(), "w");
+      if (f == nullptr) {
+        ok = 0;
+        why = "not writable";
+      } else {
+        std::fclose(f);
+        std::filesystem::remove(probe, ec);
+      }
+    }
+  }
+  MPI_Bcast(&ok, 1, MPI_INT, 0, MPI_COMM_WORLD);
+  if (!ok) {
+    int n = static_cast<int>(why.size());
+    MPI_Bcast(&n, 1, MPI_INT, 0, MPI_COMM_WORLD);
+    why.resize(static_cast<std::size_t>(n));
+    MPI_Bcast(why.data(), n, MPI_CHAR, 0, MPI_COMM_WORLD);
+    throw core::IoError(cfg.where("output.dir") + ": key 'output.dir': cannot create or write '" + dir + "': " + why);
+  }
+}
+
+int run_program(const CommandLine& cl) {
+  if (!cl.error.empty()) throw core::InputError(cl.error + "\n" + kUsage);
+  if (cl.help) {
+    core::print_root(kUsage);
+    return 0;
+  }
+  if (cl.help_keys) {
+    core::print_root(scenes::input_schema().markdown_table());
+    return 0;
+  }
+  const std::string text = read_input(cl.input);
+  const core::Config cfg = core::Config::parse(text, cl.input, scenes::input_schema(), cl.overrides);
+
+  std::unique_ptr<run::Simulation> simulation;
+  scenes::Scene scene = scenes::build_scene(cfg, MPI_COMM_WORLD);
+  int ranks = 1;
+  MPI_Comm_size(MPI_COMM_WORLD, &ranks);
+  core::print_root(core::format("bplbm-mpi %s on %d rank(s), process grid %d x %d", "0.1.0", ranks,
+                                scene.decomposition->procs_x(), scene.decomposition->procs_y()));
+  core::print_root("# resolved configuration (" + cl.input + ")");
+  core::print_root(scene.settings.config_text);
+  core::print_root("# derived quantities");
+  for (const std::string& line : scene.derived) core::print_root("  " + line);
+  for (const std::string& w : scene.warnings) core::warn_root(w);
+  prepare_output_dir(cfg);
+
+  simulation = std::make_unique<run::Simulation>(*scene.fluid, scene.units, scene.settings, scene.analysis);
+  try {
+    if (!cl.restart.empty()) simulation->restart_from(cl.restart);
+    simulation->run();
+  } catch (const core::UnstableError&) {
+    throw;  // summary already written
+  } catch (const core::Error& e) {
+    simulation->write_summary(e.code() == core::ExitCode::kIoFailure ? "io_error" : "error", static_cast<int>(e.code()),
+                              e.what());
+    throw;
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CommandLine cl = parse_command_line(argc, argv);
+  int pargc = static_cast<int>(cl.petsc_args.size());
+  cl.petsc_args.push_back(nullptr);
+  char** pargv = cl.petsc_args.data();
+  if (PetscInitialize(&pargc, &pargv, nullptr, nullptr) != 0) {
+    std::fprintf(stderr, "error: PETSc initialisation failed\n");
+    return 1;
+  }
+  int code = 0;
+  try {
+    code = run_program(cl);
+  } catch (const core::Error& e) {
+    // Errors of type core::Error are raised on every rank alike (collective), so all ranks leave together.
+    if (core::is_root()) std::fprintf(stderr, "error: %s\n", e.what());
+    code = static_cast<int>(e.code());
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "error: out of memory\n");
+    MPI_Abort(MPI_COMM_WORLD, 1);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: internal: %s\n", e.what());
+    MPI_Abort(MPI_COMM_WORLD, 1);
+  }
+  PetscFinalize();
+  return code;
+}

@@ -1,0 +1,42 @@
+// Checkpoints: populations and run state, readable on any rank count.
+#pragma once
+
+#include <mpi.h>
+
+#include <array>
+#include <cstdint>
+#include <string>
+
+#include "bplbm/io/field_file.hpp"
+
+namespace bplbm::io {
+
+/// Version of the checkpoint layout, stored as attribute format_version; files of a newer version are
+/// refused.
+inline constexpr std::int64_t kCheckpointFormatVersion = 1;
+
+/// Checkpoint: everything needed to continue bit for bit on any rank count.
+struct CheckpointHeader {
+  std::int64_t step;
+  double time_s;
+  std::string config_text;
+  std::int64_t nx, ny;
+};
+
+/// Writes populations f_0..f_8 (each a LocalField of the owned box) as datasets "f0".."f8" (ny, nx) plus
+/// root attributes step, time_s, config (the resolved config text), nx, ny, format_version and
+/// format = "bplbm-checkpoint". Collective. The file is written as `path + ".tmp"` and renamed when complete,
+/// so an interrupted write leaves any previous checkpoint at `path` intact. header.nx, header.ny must equal
+/// box.nx, box.ny (else std::invalid_argument). IoError on failure (on all ranks).
+void write_checkpoint(MPI_Comm comm, const std::string& path, const Box& box, const CheckpointHeader& header,
+                      const std::array<LocalField, 9>& populations);
+
+/// Reads the header only (collective; every rank gets it). IoError if not a bplbm checkpoint.
+CheckpointHeader read_checkpoint_header(MPI_Comm comm, const std::string& path);
+
+/// Reads populations into the owned box of this rank (any decomposition). IoError on missing data / size
+/// mismatch (the file's nx, ny against box.nx, box.ny).
+void read_checkpoint_populations(MPI_Comm comm, const std::string& path, const Box& box,
+                                 const std::array<LocalFieldMut, 9>& populations);
+
+}  // namespace bplbm::io

@@ -1,0 +1,53 @@
+// XDMF 3 temporal collection indexing the field files of a run (for ParaView / VisIt).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace bplbm::io {
+
+/// One field of an output: XDMF attribute `name`, HDF5 dataset `dataset` (shape (ny, nx) double, or
+/// (ny, nx, 3) double when `vector`, or (ny, nx) int32 when `int32`, as FieldFile::write_int32 makes).
+struct XdmfField {
+  std::string name;
+  std::string dataset;
+  bool vector;
+  bool int32 = false;
+};
+
+/// XDMF temporal collection of field files (rank 0 only; not collective). Cells are written as a 2DCoRectMesh
+/// whose nodes are the cell centres (Origin h/2, h/2; Spacing h, h; dimensions "ny nx"), every field
+/// Center="Node".
+class XdmfSeries {
+ public:
+  XdmfSeries(std::string xmf_path, std::int64_t nx, std::int64_t ny, double h_m);
+
+  /// Adds one output (time in s, HDF5 file name relative to the .xmf's directory) and rewrites the whole .xmf
+  /// atomically (write to tmp, rename) so an interrupted run still leaves a valid index. IoError on failure.
+  void add(double time_s, const std::string& h5_file, const std::vector<XdmfField>& fields);
+
+  /// Restart: reloads the outputs of an existing .xmf written by this class with time <= max_time_s (later
+  /// ones are dropped; the next add() rewrites the file). Returns how many were kept; 0 if the file does not
+  /// exist. IoError if it cannot be read or parsed.
+  std::size_t load_existing(double max_time_s);
+
+  std::size_t size() const { return outputs_.size(); }
+  const std::string& path() const { return path_; }
+
+ private:
+  struct Output {
+    double time_s;
+    std::string h5_file;
+    std::vector<XdmfField> fields;
+  };
+  std::string render() const;
+
+  std::string path_;
+  std::int64_t nx_, ny_;
+  double h_;
+  std::vector<Output> outputs_;
+};
+
+}  // namespace bplbm::io

@@ -1,0 +1,78 @@
+// Boundaries of the rectangular lattice (SPEC §3): periodic, half-way bounce-back walls, Zou–He pressure and
+// velocity (Zou & He 1997) on a whole side or a segment of it, parabolic velocity inlet, zero-gradient outflow.
+//
+// Each step, after the halo exchange, fill() writes the ghost populations that stream into the domain
+// across a wall or outflow side (a precomputed list of copies; receiver-based, so corners are consistent:
+// a population crossing a wall side is bounced back at its receiving cell). The Zou–He nodes (the first
+// cell layer inside an open segment) are then re-streamed and re-collided by the solver after the bulk
+// kernel, with their unknown populations reconstructed from the prescribed density or velocity.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "bplbm/lbm/populations.hpp"
+#include "bplbm/parallel/decomposition.hpp"
+
+namespace bplbm::lbm {
+
+enum class Side { kLeft = 0, kRight = 1, kBottom = 2, kTop = 3 };
+enum class SideType { kPeriodic, kWall, kPressure, kVelocity, kParabolic, kOutflow };
+
+const char* side_name(Side side);
+const char* side_type_name(SideType type);
+
+/// One side of the domain, in lattice units. An open type (pressure, velocity, parabolic, outflow) applies
+/// to the cells [segment_begin, segment_end) along the side (x for bottom/top, y for left/right); the rest of
+/// the side is a wall.
+struct SideSpec {
+  SideType type = SideType::kWall;
+  std::int64_t segment_begin = 0, segment_end = 0;
+  double density = 1.0;             // pressure: lattice density rho = 1 + p / (rho c_s^2)
+  double velocity_x = 0.0, velocity_y = 0.0;  // velocity: lattice velocity
+  double velocity_max = 0.0;        // parabolic: peak inflow speed (lattice), along the inward normal
+};
+
+using SideSpecs = std::array<SideSpec, 4>;
+
+/// A Zou–He node: an owned cell on an open segment with the density and velocity it must carry.
+struct ZouHeNode {
+  std::ptrdiff_t cell;   // plane offset
+  Side side;
+  bool given_density;    // pressure node (else velocity node)
+  double density;        // for pressure nodes
+  double ux, uy;         // for velocity nodes (lattice)
+};
+
+class BoundaryConditions {
+ public:
+  /// Builds the ghost-fill list and Zou–He nodes for this rank's box. Throws core::InputError for
+  /// inconsistent specs (one periodic side without its opposite, an empty segment, open sides meeting in a corner).
+  BoundaryConditions(const parallel::Decomposition& decomposition, const LocalGrid& grid, const SideSpecs& sides);
+
+  /// Writes the ghost populations streaming in across walls and outflow sides into `planes`.
+  void fill(const Planes& planes) const;
+  const std::vector<ZouHeNode>& zou_he_nodes() const { return nodes_; }
+  /// Cell type of owned cell (i, j): 0 fluid, 1 next to a wall, 2 Zou–He pressure node, 3 Zou–He velocity node,
+  /// 4 outflow (for output).
+  std::int32_t cell_type(std::int64_t i, std::int64_t j) const;
+
+  /// Reconstructs the unknown populations of a Zou–He node in f (pre-collision) in place.
+  static void reconstruct(const ZouHeNode& node, double* f);
+
+ private:
+  struct Copy {
+    int to_pop;
+    std::ptrdiff_t to_cell;
+    int from_pop;
+    std::ptrdiff_t from_cell;
+  };
+  std::vector<Copy> copies_;
+  std::vector<ZouHeNode> nodes_;
+  std::vector<std::int32_t> cell_types_;  // xm * ym
+  std::int64_t xm_ = 0;
+};
+
+}  // namespace bplbm::lbm

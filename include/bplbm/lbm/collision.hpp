@@ -1,0 +1,157 @@
+// Collision operators for D2Q9 with Guo forcing (Guo, Zheng & Shi 2002). Kernel header: no MPI, no
+// allocation. Each operator maps the pre-collision populations of one cell to post-collision ones in place.
+// Populations are stored shifted by their weights, f~_k = f_k - w_k (so rho = 1 + sum f~): the sums then add
+// small numbers, which keeps mass conserved to round-off over long runs. The body force (fx, fy) is in
+// lattice units (force per cell volume), and the velocity used in the equilibrium is u = (sum f e + F/2) / rho.
+#pragma once
+
+#include "bplbm/lbm/d2q9.hpp"
+
+namespace bplbm::lbm {
+
+/// BGK, single relaxation time (seed eq. 9). omega = 1 / tau.
+struct Bgk {
+  double omega;
+
+  template <bool kForced>
+  inline void collide(double* f, double fx, double fy) const {
+    using namespace d2q9;
+    const double drho = f[0] + f[1] + f[2] + f[3] + f[4] + f[5] + f[6] + f[7] + f[8];
+    const double rho = 1.0 + drho;
+    const double inv_rho = 1.0 / rho;
+    double ux = (f[1] - f[3] + f[5] - f[6] - f[7] + f[8]) * inv_rho;
+    double uy = (f[2] - f[4] + f[5] + f[6] - f[7] - f[8]) * inv_rho;
+    if constexpr (kForced) {
+      ux += 0.5 * fx * inv_rho;
+      uy += 0.5 * fy * inv_rho;
+    }
+    const double usq = 1.5 * (ux * ux + uy * uy);
+    const double force_scale = 1.0 - 0.5 * omega;
+    for (int k = 0; k < kQ; ++k) {
+      const double eu = kEx[k] * ux + kEy[k] * uy;
+      const double feq = kWeight[k] * (drho + rho * (3.0 * eu + 4.5 * eu * eu - usq));
+      f[k] += omega * (feq - f[k]);
+      if constexpr (kForced) {
+        const double ef = kEx[k] * fx + kEy[k] * fy;
+        f[k] += force_scale * kWeight[k] * (3.0 * (ef - (ux * fx + uy * fy)) + 9.0 * eu * ef);
+      }
+    }
+  }
+};
+
+/// TRT, two relaxation times (Ginzburg, Verhaeghe & d'Humières 2008): symmetric parts relax with
+/// omega_plus = 1/tau, antisymmetric with omega_minus from the magic parameter
+/// Lambda = (1/omega_plus - 1/2)(1/omega_minus - 1/2). Lambda = 3/16 puts bounce-back walls half-way exactly.
+struct Trt {
+  double omega_plus;
+  double omega_minus;
+
+  static Trt from_tau(double tau, double magic) {
+    const double tau_minus = 0.5 + magic / (tau - 0.5);
+    return Trt{1.0 / tau, 1.0 / tau_minus};
+  }
+
+  template <bool kForced>
+  inline void collide(double* f, double fx, double fy) const {
+    using namespace d2q9;
+    const double drho = f[0] + f[1] + f[2] + f[3] + f[4] + f[5] + f[6] + f[7] + f[8];
+    const double rho = 1.0 + drho;
+    const double inv_rho = 1.0 / rho;
+    double ux = (f[1] - f[3] + f[5] - f[6] - f[7] + f[8]) * inv_rho;
+    double uy = (f[2] - f[4] + f[5] + f[6] - f[7] - f[8]) * inv_rho;
+    if constexpr (kForced) {
+      ux += 0.5 * fx * inv_rho;
+      uy += 0.5 * fy * inv_rho;
+    }
+    const double usq = 1.5 * (ux * ux + uy * uy);
+    const double sp = 1.0 - 0.5 * omega_plus, sm = 1.0 - 0.5 * omega_minus;
+    const double uf = ux * fx + uy * fy;
+    // Rest population: purely symmetric.
+    f[0] += omega_plus * (kW0 * (drho - rho * usq) - f[0]);
+    if constexpr (kForced) f[0] += sp * kW0 * (-3.0 * uf);
+    // Pairs (k, opposite k) with k = 1, 2, 5, 6.
+    constexpr int kPairs[4] = {1, 2, 5, 6};
+    for (int p = 0; p < 4; ++p) {
+      const int k = kPairs[p], o = kOpposite[k];
+      const double w = kWeight[k];
+      const double eu = kEx[k] * ux + kEy[k] * uy;
+      const double eq_plus = w * (drho + rho * (4.5 * eu * eu - usq));
+      const double eq_minus = w * rho * 3.0 * eu;
+      const double f_plus = 0.5 * (f[k] + f[o]), f_minus = 0.5 * (f[k] - f[o]);
+      double d_plus = omega_plus * (eq_plus - f_plus);
+      double d_minus = omega_minus * (eq_minus - f_minus);
+      if constexpr (kForced) {
+        const double ef = kEx[k] * fx + kEy[k] * fy;
+        d_plus += sp * w * (9.0 * eu * ef - 3.0 * uf);
+        d_minus += sm * w * 3.0 * ef;
+      }
+      f[k] += d_plus + d_minus;
+      f[o] += d_plus - d_minus;
+    }
+  }
+};
+
+/// MRT in the moment basis of Lallemand & Luo (2000): m = (rho, e, eps, jx, qx, jy, qy, pxx, pxy), with
+/// rates s_e, s_eps (energy and its square), s_q (heat flux) and s_nu = 1/tau (stress). Guo forcing is
+/// applied in moment space as (I - S/2) M F. With s_e = s_eps = s_nu and s_q = omega_minus it equals TRT.
+struct Mrt {
+  double s_e, s_eps, s_q, s_nu;
+
+  template <bool kForced>
+  inline void collide(double* f, double fx, double fy) const {
+    const double drho = f[0] + f[1] + f[2] + f[3] + f[4] + f[5] + f[6] + f[7] + f[8];
+    const double rho = 1.0 + drho;
+    const double axis = f[1] + f[2] + f[3] + f[4];
+    const double diag = f[5] + f[6] + f[7] + f[8];
+    const double e = -4.0 * f[0] - axis + 2.0 * diag;
+    const double eps = 4.0 * f[0] - 2.0 * axis + diag;
+    const double jx = f[1] - f[3] + f[5] - f[6] - f[7] + f[8];
+    const double jy = f[2] - f[4] + f[5] + f[6] - f[7] - f[8];
+    const double qx = -2.0 * (f[1] - f[3]) + f[5] - f[6] - f[7] + f[8];
+    const double qy = -2.0 * (f[2] - f[4]) + f[5] + f[6] - f[7] - f[8];
+    const double pxx = f[1] - f[2] + f[3] - f[4];
+    const double pxy = f[5] - f[6] + f[7] - f[8];
+
+    const double inv_rho = 1.0 / rho;
+    double ux = jx * inv_rho, uy = jy * inv_rho;
+    if constexpr (kForced) {
+      ux += 0.5 * fx * inv_rho;
+      uy += 0.5 * fy * inv_rho;
+    }
+    const double u2 = ux * ux + uy * uy;
+    // e and eps of the shifted populations: e(f) = e(f~) - 2, eps(f) = eps(f~) + 1.
+    double de = -s_e * (e + 2.0 * drho - 3.0 * rho * u2);
+    double deps = -s_eps * (eps - drho + 3.0 * rho * u2);
+    double dqx = -s_q * (qx + rho * ux);
+    double dqy = -s_q * (qy + rho * uy);
+    double dpxx = -s_nu * (pxx - rho * (ux * ux - uy * uy));
+    double dpxy = -s_nu * (pxy - rho * ux * uy);
+    double djx = 0.0, djy = 0.0;
+    if constexpr (kForced) {
+      const double uf = ux * fx + uy * fy;
+      de += (1.0 - 0.5 * s_e) * 6.0 * uf;
+      deps += (1.0 - 0.5 * s_eps) * (-6.0 * uf);
+      dqx += (1.0 - 0.5 * s_q) * (-fx);
+      dqy += (1.0 - 0.5 * s_q) * (-fy);
+      dpxx += (1.0 - 0.5 * s_nu) * 2.0 * (ux * fx - uy * fy);
+      dpxy += (1.0 - 0.5 * s_nu) * (ux * fy + uy * fx);
+      djx = fx;
+      djy = fy;
+    }
+    // f += M^-1 dm, with M^-1 = M^T diag(1/9, 1/36, 1/36, 1/6, 1/12, 1/6, 1/12, 1/4, 1/4).
+    const double a = de / 36.0, b = deps / 36.0;
+    const double cx = djx / 6.0, cy = djy / 6.0, gx = dqx / 12.0, gy = dqy / 12.0;
+    const double p = dpxx / 4.0, s = dpxy / 4.0;
+    f[0] += -4.0 * a + 4.0 * b;
+    f[1] += -a - 2.0 * b + cx - 2.0 * gx + p;
+    f[2] += -a - 2.0 * b + cy - 2.0 * gy - p;
+    f[3] += -a - 2.0 * b - cx + 2.0 * gx + p;
+    f[4] += -a - 2.0 * b - cy + 2.0 * gy - p;
+    f[5] += 2.0 * a + b + cx + gx + cy + gy + s;
+    f[6] += 2.0 * a + b - cx - gx + cy + gy - s;
+    f[7] += 2.0 * a + b - cx - gx - cy - gy + s;
+    f[8] += 2.0 * a + b + cx + gx - cy - gy - s;
+  }
+};
+
+}  // namespace bplbm::lbm

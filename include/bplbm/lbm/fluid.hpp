@@ -1,0 +1,82 @@
+// The lattice Boltzmann fluid of one rank: populations, halo, boundaries and the collision model.
+// A time step is the three stages exchange_halo() -> fill_boundaries() -> stream_collide(), which the run
+// module calls and times separately.
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <variant>
+
+#include "bplbm/lbm/boundary.hpp"
+#include "bplbm/lbm/collision.hpp"
+#include "bplbm/lbm/halo.hpp"
+#include "bplbm/lbm/populations.hpp"
+#include "bplbm/parallel/decomposition.hpp"
+
+namespace bplbm::lbm {
+
+using CollisionModel = std::variant<Bgk, Trt, Mrt>;
+
+/// Fluid parameters in lattice units.
+struct FluidParams {
+  CollisionModel collision = Bgk{1.0};
+  double force_x = 0.0, force_y = 0.0;  // body force per cell (lattice units), Guo forcing
+};
+
+/// Macroscopic state of one cell, lattice units.
+struct Moments {
+  double rho, ux, uy;
+};
+
+/// Reductions over the owned cells, used by the stability guard and the progress line.
+struct FieldStats {
+  double mass_deviation = 0.0;  // sum of (rho - 1): the mass is cells + this
+  double max_speed = 0.0;       // max |u|
+  std::int64_t bad_cell = -1;   // first (lowest global index) cell with NaN/Inf, rho <= 0 or |u| > limit
+  double bad_rho = 0.0, bad_speed = 0.0;
+};
+
+class Fluid {
+ public:
+  /// Collective. Allocates the populations of the owned box plus halo and sets up exchange and boundaries.
+  Fluid(const parallel::Decomposition& decomposition, const FluidParams& params, const SideSpecs& sides);
+
+  /// Sets the pre-collision populations from a state given per global cell (i, j): equilibrium plus the
+  /// optional non-equilibrium part, then collides once so that the time loop starts from a post-collision
+  /// state. `state` returns rho, ux, uy; `non_equilibrium` (may be empty) adds f_neq_k.
+  void initialise(const std::function<Moments(std::int64_t, std::int64_t)>& state,
+                  const std::function<void(std::int64_t, std::int64_t, const Moments&, double*)>& non_equilibrium);
+
+  void exchange_halo() { halo_.exchange(populations_.current()); }
+  void fill_boundaries() { boundaries_.fill(populations_.current()); }
+  /// Bulk stream-collide over the owned box, then the Zou–He nodes, then swaps the buffers.
+  void stream_collide();
+
+  /// Moments of owned cell (i, j) (local indices) of the current state.
+  Moments moments(std::int64_t i, std::int64_t j) const;
+  /// Stats over the owned cells (local, not reduced). `speed_limit` marks cells above it as bad.
+  FieldStats stats(double speed_limit) const;
+
+  const LocalGrid& grid() const { return populations_.grid(); }
+  const Populations& populations() const { return populations_; }
+  /// Mutable access to the current state (checkpoint restore).
+  const Planes& current() { return populations_.current(); }
+  const BoundaryConditions& boundaries() const { return boundaries_; }
+  const FluidParams& params() const { return params_; }
+  const parallel::Decomposition& decomposition() const { return decomposition_; }
+  std::size_t halo_bytes() const { return halo_.bytes_per_exchange(); }
+
+ private:
+  const parallel::Decomposition& decomposition_;
+  FluidParams params_;
+  Populations populations_;
+  PopulationHalo halo_;
+  BoundaryConditions boundaries_;
+  bool forced_ = false;
+};
+
+/// Name of a collision model ("bgk", "trt", "mrt").
+const char* collision_name(const CollisionModel& model);
+
+}  // namespace bplbm::lbm

@@ -1,0 +1,42 @@
+// Halo exchange of populations between neighbouring ranks (SPEC §8): only the populations that stream
+// into a neighbour's ghost layer are sent (3 per edge cell, 1 per corner), through persistent MPI requests.
+// Nothing of the interior is copied.
+#pragma once
+
+#include <mpi.h>
+
+#include <vector>
+
+#include "bplbm/lbm/populations.hpp"
+#include "bplbm/parallel/decomposition.hpp"
+
+namespace bplbm::lbm {
+
+class PopulationHalo {
+ public:
+  /// Collective over the decomposition's communicator. Sets up buffers and persistent requests.
+  PopulationHalo(const parallel::Decomposition& decomposition, const LocalGrid& grid);
+  ~PopulationHalo();
+  PopulationHalo(const PopulationHalo&) = delete;
+  PopulationHalo& operator=(const PopulationHalo&) = delete;
+
+  /// Fills the ghost cells of `planes` (the post-collision state) with the populations that neighbours'
+  /// edge cells stream inwards. Collective with the neighbours.
+  void exchange(const Planes& planes);
+  /// Bytes sent per exchange by this rank.
+  std::size_t bytes_per_exchange() const;
+
+ private:
+  struct Link {
+    int direction = 0;                 // neighbour index (dy + 1) * 3 + (dx + 1)
+    int rank = MPI_PROC_NULL;
+    std::vector<int> send_pops, recv_pops;
+    std::vector<std::ptrdiff_t> send_cells, recv_cells;  // plane offsets
+    std::vector<double> send_buffer, recv_buffer;
+    MPI_Request send_request = MPI_REQUEST_NULL, recv_request = MPI_REQUEST_NULL;
+  };
+  std::vector<Link> links_;
+  std::vector<MPI_Request> requests_;
+};
+
+}  // namespace bplbm::lbm

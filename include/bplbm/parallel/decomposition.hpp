@@ -1,0 +1,60 @@
+// Block decomposition of a 2D lattice over MPI ranks, through a PETSc DMDA (SPEC §1, §8).
+// Generic: knows neither fluid nor grains. Only the decomposition and the neighbour ranks are taken from
+// PETSc; no PETSc vectors are created, so no halo exchange copies the interior.
+#pragma once
+
+#include <mpi.h>
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+namespace bplbm::parallel {
+
+/// The box of cells one rank owns, in global cell indices, x fastest.
+struct Box {
+  std::int64_t xs = 0, ys = 0;  // first owned cell
+  std::int64_t xm = 0, ym = 0;  // owned extent
+};
+
+/// Neighbour offsets in the order used throughout: index d = (dy + 1) * 3 + (dx + 1), d = 4 is self.
+inline constexpr int neighbour_index(int dx, int dy) { return (dy + 1) * 3 + (dx + 1); }
+
+class Decomposition {
+ public:
+  /// Collective. Splits an nx × ny lattice over `comm`; honours -da_processors_x/-da_processors_y and the
+  /// optional ownership ranges lx (cells per rank column, size px) and ly. Throws core::InputError when the
+  /// lattice cannot be split (fewer cells than ranks along an axis).
+  Decomposition(MPI_Comm comm, std::int64_t nx, std::int64_t ny, bool periodic_x, bool periodic_y);
+  ~Decomposition();
+  Decomposition(const Decomposition&) = delete;
+  Decomposition& operator=(const Decomposition&) = delete;
+
+  MPI_Comm comm() const { return comm_; }
+  int rank() const { return rank_; }
+  int size() const { return size_; }
+  std::int64_t nx() const { return nx_; }
+  std::int64_t ny() const { return ny_; }
+  bool periodic_x() const { return periodic_x_; }
+  bool periodic_y() const { return periodic_y_; }
+  const Box& box() const { return box_; }
+  int procs_x() const { return px_; }
+  int procs_y() const { return py_; }
+  /// Rank of the neighbour at offset (dx, dy), or MPI_PROC_NULL at a non-periodic edge. (0, 0) is this rank.
+  int neighbour(int dx, int dy) const { return neighbours_[neighbour_index(dx, dy)]; }
+  /// Owned boxes of all ranks (same on every rank).
+  const std::vector<Box>& all_boxes() const { return all_boxes_; }
+
+ private:
+  MPI_Comm comm_;
+  int rank_ = 0, size_ = 1;
+  std::int64_t nx_, ny_;
+  bool periodic_x_, periodic_y_;
+  int px_ = 1, py_ = 1;
+  Box box_;
+  std::array<int, 9> neighbours_{};
+  std::vector<Box> all_boxes_;
+  void* dm_ = nullptr;  // PETSc DM, kept opaque so this header needs no PETSc
+};
+
+}  // namespace bplbm::parallel

@@ -1,0 +1,48 @@
+#!/bin/bash
+# One production run of bplbm-mpi under PBS Pro / Torque: mpirun with every slot of the job.
+#
+#   qsub -v INPUT=inputs/case.cfg jobscripts/pbs-run.sh
+#   qsub -v INPUT=inputs/case.cfg,SET="output.dir=out/case1 run.steps=100000" jobscripts/pbs-run.sh
+#
+# Placeholders (edit here or override on the qsub command line):
+#   select=NODES:ncpus=TASKS:mpiprocs=TASKS   NODES nodes with TASKS ranks each (PBS Pro syntax;
+#                                             Torque: -l nodes=NODES:ppn=TASKS)
+#   walltime TIME; -q QUEUE and -A account: site specific; remove one '#' to enable
+# Environment:
+#   INPUT        solver input (required)
+#   SET          "key=value key=value"  settings overriding the input (each becomes --set key=value)
+#   NP           number of ranks        (default: lines in $PBS_NODEFILE)
+#   MPIRUN_ARGS  extra mpirun arguments (default none; e.g. "--bind-to core" for Open MPI,
+#                "--hostfile $PBS_NODEFILE" if your MPI was built without PBS/TM support)
+#   REPO         repository root        (default the directory qsub was called from)
+#PBS -N bplbm-run
+#PBS -l select=1:ncpus=32:mpiprocs=32
+#PBS -l walltime=04:00:00
+##PBS -q QUEUE
+##PBS -A ACCOUNT
+#PBS -j oe
+
+set -euo pipefail
+
+: "${INPUT:?set INPUT to the solver input file, e.g. qsub -v INPUT=inputs/case.cfg $0}"
+cd "${REPO:-${PBS_O_WORKDIR:-.}}"
+
+# Site modules (compiler, MPI, PETSc, HDF5) would be loaded here, e.g.: module load gcc openmpi
+
+if [[ ! -x build/bplbm-mpi ]]; then
+  cmake -S . -B build -DCMAKE_BUILD_TYPE=Release && cmake --build build -j
+fi
+
+if [[ -z "${NP:-}" ]]; then
+  if [[ -n "${PBS_NODEFILE:-}" && -r "${PBS_NODEFILE}" ]]; then
+    NP=$(grep -c . "$PBS_NODEFILE")
+  else
+    NP=$(nproc)
+  fi
+fi
+
+sets=()
+for kv in ${SET:-}; do sets+=(--set "$kv"); done
+
+# shellcheck disable=SC2086  # MPIRUN_ARGS is a list of words
+exec mpirun -n "$NP" ${MPIRUN_ARGS:-} build/bplbm-mpi "$INPUT" ${sets[@]+"${sets[@]}"}

@@ -1,0 +1,6 @@
+add_subdirectory(core)
+add_subdirectory(parallel)
+add_subdirectory(lbm)
+add_subdirectory(io)
+add_subdirectory(run)
+add_subdirectory(scenes)

@@ -1,0 +1,8 @@
+add_library(bplbm_io STATIC
+  field_file.cpp
+  xdmf.cpp
+  checkpoint.cpp
+  summary.cpp
+  series.cpp)
+target_include_directories(bplbm_io PUBLIC ${PROJECT_SOURCE_DIR}/include)
+target_link_libraries(bplbm_io PUBLIC PkgConfig::HDF5MPI MPI::MPI_CXX)

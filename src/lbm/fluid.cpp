@@ -1,0 +1,135 @@
+#include "bplbm/lbm/fluid.hpp"
+
+#include <cmath>
+#include <limits>
+
+#include "bplbm/lbm/stream_collide.hpp"
+
+namespace bplbm::lbm {
+namespace {
+
+ConstPlanes as_const(const Planes& p) {
+  ConstPlanes c;
+  for (int k = 0; k < d2q9::kQ; ++k) c[k] = p[k];
+  return c;
+}
+
+}  // namespace
+
+const char* collision_name(const CollisionModel& model) {
+  switch (model.index()) {
+    case 0: return "bgk";
+    case 1: return "trt";
+    default: return "mrt";
+  }
+}
+
+Fluid::Fluid(const parallel::Decomposition& dec, const FluidParams& params, const SideSpecs& sides)
+    : decomposition_(dec),
+      params_(params),
+      populations_(LocalGrid::make(dec.box().xm, dec.box().ym)),
+      halo_(dec, populations_.grid()),
+      boundaries_(dec, populations_.grid(), sides),
+      forced_(params.force_x != 0.0 || params.force_y != 0.0) {}
+
+void Fluid::initialise(const std::function<Moments(std::int64_t, std::int64_t)>& state,
+                       const std::function<void(std::int64_t, std::int64_t, const Moments&, double*)>& neq) {
+  const LocalGrid& g = grid();
+  const auto& box = decomposition_.box();
+  const Planes& p = populations_.current();
+  for (std::int64_t j = 0; j < g.ym; ++j) {
+    for (std::int64_t i = 0; i < g.xm; ++i) {
+      const Moments m = state(box.xs + i, box.ys + j);
+      double f[d2q9::kQ];
+      for (int k = 0; k < d2q9::kQ; ++k) f[k] = d2q9::equilibrium_shifted(k, m.rho, m.ux, m.uy);
+      if (neq) neq(box.xs + i, box.ys + j, m, f);
+      for (int k = 0; k < d2q9::kQ; ++k) p[k][g.index(i, j)] = f[k];
+    }
+  }
+  const double fx = params_.force_x, fy = params_.force_y;
+  std::visit(
+      [&](const auto& op) {
+        // The state above is defined with u = (sum f e + F/2) / rho; shift the populations' momentum by -F/2
+        // so that the forced collision sees exactly that velocity.
+        if (forced_) {
+          for (std::int64_t j = 0; j < g.ym; ++j) {
+            for (std::int64_t i = 0; i < g.xm; ++i) {
+              for (int k = 1; k < d2q9::kQ; ++k) {
+                p[k][g.index(i, j)] -= 0.5 * 3.0 * d2q9::kWeight[k] * (d2q9::kEx[k] * fx + d2q9::kEy[k] * fy);
+              }
+            }
+          }
+          collide_in_place<std::decay_t<decltype(op)>, true>(p, g, op, fx, fy);
+        } else {
+          collide_in_place<std::decay_t<decltype(op)>, false>(p, g, op, fx, fy);
+        }
+      },
+      params_.collision);
+}
+
+void Fluid::stream_collide() {
+  const LocalGrid& g = grid();
+  const ConstPlanes src = as_const(populations_.current());
+  const Planes& dst = populations_.next();
+  const double fx = params_.force_x, fy = params_.force_y;
+  std::visit(
+      [&](const auto& op) {
+        using Op = std::decay_t<decltype(op)>;
+        auto node_pass = [&](auto forced_tag) {
+          constexpr bool kForced = decltype(forced_tag)::value;
+          for (const ZouHeNode& node : boundaries_.zou_he_nodes()) {
+            double f[d2q9::kQ];
+            pull(src, node.cell, g.stride, f);
+            BoundaryConditions::reconstruct(node, f);
+            op.template collide<kForced>(f, fx, fy);
+            for (int k = 0; k < d2q9::kQ; ++k) dst[k][node.cell] = f[k];
+          }
+        };
+        if (forced_) {
+          stream_collide_rows<Op, true>(src, dst, g, 0, g.ym, op, fx, fy);
+          node_pass(std::true_type{});
+        } else {
+          stream_collide_rows<Op, false>(src, dst, g, 0, g.ym, op, fx, fy);
+          node_pass(std::false_type{});
+        }
+      },
+      params_.collision);
+  populations_.swap();
+}
+
+Moments Fluid::moments(std::int64_t i, std::int64_t j) const {
+  const Planes& p = populations_.current();
+  const std::ptrdiff_t c = grid().index(i, j);
+  double drho = 0.0, jx = 0.0, jy = 0.0;
+  for (int k = 0; k < d2q9::kQ; ++k) {
+    drho += p[k][c];
+    jx += d2q9::kEx[k] * p[k][c];
+    jy += d2q9::kEy[k] * p[k][c];
+  }
+  // Post-collision momentum carries the whole force; the step's velocity is the half-way value.
+  const double rho = 1.0 + drho;
+  return Moments{rho, (jx - 0.5 * params_.force_x) / rho, (jy - 0.5 * params_.force_y) / rho};
+}
+
+FieldStats Fluid::stats(double speed_limit) const {
+  const LocalGrid& g = grid();
+  const auto& box = decomposition_.box();
+  FieldStats s;
+  for (std::int64_t j = 0; j < g.ym; ++j) {
+    for (std::int64_t i = 0; i < g.xm; ++i) {
+      const Moments m = moments(i, j);
+      const double speed = std::sqrt(m.ux * m.ux + m.uy * m.uy);
+      s.mass_deviation += m.rho - 1.0;
+      if (speed > s.max_speed) s.max_speed = speed;
+      const bool bad = !std::isfinite(m.rho) || !std::isfinite(speed) || m.rho <= 0.0 || speed > speed_limit;
+      if (bad && s.bad_cell < 0) {
+        s.bad_cell = (box.ys + j) * decomposition_.nx() + (box.xs + i);
+        s.bad_rho = m.rho;
+        s.bad_speed = speed;
+      }
+    }
+  }
+  return s;
+}
+
+}  // namespace bplbm::lbm

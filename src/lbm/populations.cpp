@@ -1,0 +1,22 @@
+#include "bplbm/lbm/populations.hpp"
+
+#include <cstdlib>
+#include <new>
+
+namespace bplbm::lbm {
+
+void Populations::FreeDeleter::operator()(double* p) const { std::free(p); }
+
+Populations::Populations(const LocalGrid& grid) : grid_(grid) {
+  const std::size_t doubles = static_cast<std::size_t>(grid.plane) * 2 * d2q9::kQ;
+  void* raw = std::aligned_alloc(64, doubles * sizeof(double));
+  if (raw == nullptr) throw std::bad_alloc();
+  memory_.reset(static_cast<double*>(raw));
+  double* base = memory_.get();
+  for (std::size_t n = 0; n < doubles; ++n) base[n] = 0.0;  // first touch on this rank
+  for (int b = 0; b < 2; ++b) {
+    for (int k = 0; k < d2q9::kQ; ++k) planes_[b][k] = base + (static_cast<std::ptrdiff_t>(b) * d2q9::kQ + k) * grid.plane;
+  }
+}
+
+}  // namespace bplbm::lbm

@@ -1,0 +1,84 @@
+#include "bplbm/parallel/decomposition.hpp"
+
+#include <petscdmda.h>
+
+#include <string>
+
+#include "bplbm/core/error.hpp"
+#include "bplbm/core/log.hpp"
+
+namespace bplbm::parallel {
+namespace {
+
+// PETSc errors here are setup failures (not user input): report them as a generic error (exit 1).
+void check(PetscErrorCode ierr, const char* what) {
+  if (ierr != 0) {
+    throw core::Error(core::ExitCode::kOther, std::string("PETSc call failed in domain decomposition: ") + what);
+  }
+}
+
+}  // namespace
+
+Decomposition::Decomposition(MPI_Comm comm, std::int64_t nx, std::int64_t ny, bool periodic_x, bool periodic_y)
+    : comm_(comm), nx_(nx), ny_(ny), periodic_x_(periodic_x), periodic_y_(periodic_y) {
+  MPI_Comm_rank(comm, &rank_);
+  MPI_Comm_size(comm, &size_);
+  if (nx < 2 || ny < 2) throw core::InputError("domain.nx and domain.ny must be at least 2 cells");
+
+  // PETSc's own check for too many ranks per axis aborts with a long message; give the user ours first.
+  PetscInt opt_px = PETSC_DECIDE, opt_py = PETSC_DECIDE;
+  PetscBool set_x = PETSC_FALSE, set_y = PETSC_FALSE;
+  check(PetscOptionsGetInt(nullptr, nullptr, "-da_processors_x", &opt_px, &set_x), "reading -da_processors_x");
+  check(PetscOptionsGetInt(nullptr, nullptr, "-da_processors_y", &opt_py, &set_y), "reading -da_processors_y");
+  if ((set_x && (opt_px < 1 || size_ % opt_px != 0)) || (set_y && (opt_py < 1 || size_ % opt_py != 0)) ||
+      (set_x && set_y && opt_px * opt_py != size_)) {
+    throw core::InputError(core::format("-da_processors_x/-da_processors_y (%d x %d) do not multiply to %d ranks",
+                                        static_cast<int>(opt_px), static_cast<int>(opt_py), size_));
+  }
+  if ((set_x && opt_px > nx) || (set_y && opt_py > ny) || static_cast<std::int64_t>(size_) > nx * ny) {
+    throw core::InputError(core::format("the %lld x %lld lattice is too small for %d ranks",
+                                        static_cast<long long>(nx), static_cast<long long>(ny), size_));
+  }
+
+  DM da = nullptr;
+  const DMBoundaryType bx = periodic_x ? DM_BOUNDARY_PERIODIC : DM_BOUNDARY_NONE;
+  const DMBoundaryType by = periodic_y ? DM_BOUNDARY_PERIODIC : DM_BOUNDARY_NONE;
+  check(DMDACreate2d(comm, bx, by, DMDA_STENCIL_BOX, static_cast<PetscInt>(nx), static_cast<PetscInt>(ny),
+                     PETSC_DECIDE, PETSC_DECIDE, 1, 1, nullptr, nullptr, &da),
+        "DMDACreate2d");
+  check(DMSetFromOptions(da), "DMSetFromOptions");
+  check(DMSetUp(da), "DMSetUp");
+  dm_ = da;
+
+  PetscInt xs, ys, xm, ym;
+  check(DMDAGetCorners(da, &xs, &ys, nullptr, &xm, &ym, nullptr), "DMDAGetCorners");
+  box_ = Box{xs, ys, xm, ym};
+  PetscInt m, n;
+  check(DMDAGetInfo(da, nullptr, nullptr, nullptr, nullptr, &m, &n, nullptr, nullptr, nullptr, nullptr, nullptr,
+                    nullptr, nullptr),
+        "DMDAGetInfo");
+  px_ = static_cast<int>(m);
+  py_ = static_cast<int>(n);
+
+  // DMDAGetNeighbors lists the 3 x 3 block row by row from (-1, -1), x fastest, -1 where there is none.
+  const PetscMPIInt* nb = nullptr;
+  check(DMDAGetNeighbors(da, &nb), "DMDAGetNeighbors");
+  for (int d = 0; d < 9; ++d) neighbours_[d] = nb[d] < 0 ? MPI_PROC_NULL : nb[d];
+
+  std::int64_t mine[4] = {box_.xs, box_.ys, box_.xm, box_.ym};
+  std::vector<std::int64_t> all(4 * static_cast<std::size_t>(size_));
+  MPI_Allgather(mine, 4, MPI_INT64_T, all.data(), 4, MPI_INT64_T, comm);
+  all_boxes_.resize(static_cast<std::size_t>(size_));
+  for (int r = 0; r < size_; ++r) {
+    all_boxes_[r] = Box{all[4 * r], all[4 * r + 1], all[4 * r + 2], all[4 * r + 3]};
+  }
+}
+
+Decomposition::~Decomposition() {
+  if (dm_ != nullptr) {
+    DM da = static_cast<DM>(dm_);
+    DMDestroy(&da);
+  }
+}
+
+}  // namespace bplbm::parallel

@@ -1,0 +1,272 @@
+#include "bplbm/run/simulation.hpp"
+
+#include <mpi.h>
+
+#include <cmath>
+#include <limits>
+
+#include "bplbm/core/error.hpp"
+#include "bplbm/core/log.hpp"
+#include "bplbm/io/checkpoint.hpp"
+#include "bplbm/io/field_file.hpp"
+
+namespace bplbm::run {
+namespace {
+
+io::Box io_box(const lbm::Fluid& fluid) {
+  const auto& d = fluid.decomposition();
+  const auto& b = d.box();
+  return io::Box{d.nx(), d.ny(), b.xs, b.ys, b.xm, b.ym};
+}
+
+const std::vector<std::string> kSeriesColumns = {"step", "time_s", "mass_drift", "max_speed_m_s",
+                                                 "max_speed_lattice"};
+
+}  // namespace
+
+Simulation::Simulation(lbm::Fluid& fluid, const core::Units& units, RunSettings settings, Analysis analysis)
+    : fluid_(fluid), units_(units), settings_(std::move(settings)), analysis_(std::move(analysis)) {
+  program_start_ = MPI_Wtime();
+  stage_halo_ = timers_.stage("halo");
+  stage_boundary_ = timers_.stage("boundary");
+  stage_collide_ = timers_.stage("collide_stream");
+  stage_check_ = timers_.stage("check");
+  stage_io_ = timers_.stage("io");
+  const Check c = check();
+  initial_mass_ = c.mass;
+  initial_deviation_ = c.mass_deviation;
+  last_drift_ = 0.0;
+  last_max_speed_ = c.max_speed;
+}
+
+void Simulation::restart_from(const std::string& path) {
+  const io::CheckpointHeader header = io::read_checkpoint_header(fluid_.decomposition().comm(), path);
+  if (header.nx != fluid_.decomposition().nx() || header.ny != fluid_.decomposition().ny()) {
+    throw core::InputError(core::format("%s: checkpoint lattice is %lld x %lld but the input asks for %lld x %lld",
+                                        path.c_str(), static_cast<long long>(header.nx),
+                                        static_cast<long long>(header.ny),
+                                        static_cast<long long>(fluid_.decomposition().nx()),
+                                        static_cast<long long>(fluid_.decomposition().ny())));
+  }
+  if (header.step > settings_.end_step) {
+    throw core::InputError(core::format("%s: checkpoint is at step %lld, beyond run.steps = %lld", path.c_str(),
+                                        static_cast<long long>(header.step),
+                                        static_cast<long long>(settings_.end_step)));
+  }
+  const lbm::LocalGrid& g = fluid_.grid();
+  const lbm::Planes& p = fluid_.current();
+  std::array<io::LocalFieldMut, 9> fields;
+  for (int k = 0; k < 9; ++k) fields[k] = io::LocalFieldMut{p[k] + g.index(0, 0), g.stride};
+  io::read_checkpoint_populations(fluid_.decomposition().comm(), path, io_box(fluid_), fields);
+  step_ = start_step_ = header.step;
+  restarted_ = true;
+  const Check c = check();  // mass drift is measured from the restart
+  initial_mass_ = c.mass;
+  initial_deviation_ = c.mass_deviation;
+  core::print_root(core::format("restarted from %s at step %lld (t = %.6g s)", path.c_str(),
+                                static_cast<long long>(step_), time_s()));
+}
+
+Simulation::Check Simulation::check() {
+  core::ScopedStage timed(timers_, stage_check_);
+  const lbm::FieldStats s = fluid_.stats(settings_.max_lattice_velocity);
+  const MPI_Comm comm = fluid_.decomposition().comm();
+  Check c;
+  double deviation = 0.0;
+  MPI_Allreduce(&s.mass_deviation, &deviation, 1, MPI_DOUBLE, MPI_SUM, comm);
+  c.mass = static_cast<double>(fluid_.decomposition().nx() * fluid_.decomposition().ny()) + deviation;
+  c.mass_deviation = deviation;
+  double local_max[2] = {s.max_speed, MPI_Wtime() - program_start_};
+  double global_max[2];
+  MPI_Allreduce(local_max, global_max, 2, MPI_DOUBLE, MPI_MAX, comm);
+  c.max_speed = global_max[0];
+  c.elapsed = global_max[1];
+  const std::int64_t mine = s.bad_cell < 0 ? std::numeric_limits<std::int64_t>::max() : s.bad_cell;
+  std::int64_t first = 0;
+  MPI_Allreduce(&mine, &first, 1, MPI_INT64_T, MPI_MIN, comm);
+  if (first != std::numeric_limits<std::int64_t>::max()) {
+    c.bad_cell = first;
+    double vals[2] = {mine == first ? s.bad_rho : 0.0, mine == first ? s.bad_speed : 0.0};
+    double sum[2];
+    MPI_Allreduce(vals, sum, 2, MPI_DOUBLE, MPI_SUM, comm);
+    c.bad_rho = sum[0];
+    c.bad_speed = sum[1];
+  }
+  return c;
+}
+
+double Simulation::drift(const Check& c) const { return (c.mass_deviation - initial_deviation_) / initial_mass_; }
+
+void Simulation::progress(const Check& c, bool force) {
+  if (!force && c.elapsed - last_progress_ < settings_.progress_interval_s) return;
+  last_progress_ = c.elapsed;
+  const double loop = MPI_Wtime() - loop_start_;
+  const double done = static_cast<double>(step_ - start_step_);
+  const double cells = static_cast<double>(fluid_.decomposition().nx() * fluid_.decomposition().ny());
+  const double mlups = loop > 0.0 ? cells * done / loop / 1e6 : 0.0;
+  const double left = static_cast<double>(settings_.end_step - step_);
+  const double eta = done > 0.0 ? loop / done * left : 0.0;
+  const double percent = settings_.end_step > 0 ? 100.0 * static_cast<double>(step_) / settings_.end_step : 100.0;
+  core::print_root(core::format("step %lld/%lld  t = %.6g s  %5.1f %%  %.1f MLUPS  ETA %.0f s  max|u| = %.4g (lattice)"
+                                "  mass drift = %.3g",
+                                static_cast<long long>(step_), static_cast<long long>(settings_.end_step), time_s(),
+                                percent, mlups, eta, c.max_speed, drift(c)));
+}
+
+void Simulation::write_fields() {
+  core::ScopedStage timed(timers_, stage_io_);
+  const lbm::Fluid& f = fluid_;
+  const auto& b = f.decomposition().box();
+  const std::size_t n = static_cast<std::size_t>(b.xm * b.ym);
+  std::vector<double> density(n), pressure(n), ux(n), uy(n);
+  std::vector<std::int32_t> type(n);
+  for (std::int64_t j = 0; j < b.ym; ++j) {
+    for (std::int64_t i = 0; i < b.xm; ++i) {
+      const std::size_t c = static_cast<std::size_t>(j * b.xm + i);
+      const lbm::Moments m = f.moments(i, j);
+      density[c] = m.rho * units_.rho;
+      pressure[c] = units_.gauge_pressure_from_density(m.rho);
+      ux[c] = units_.velocity_to_si(m.ux);
+      uy[c] = units_.velocity_to_si(m.uy);
+      type[c] = f.boundaries().cell_type(i, j);
+    }
+  }
+  const std::string name = core::format("fields-%08lld.h5", static_cast<long long>(step_));
+  const std::string path = settings_.output_dir + "/" + name;
+  {
+    io::FieldFile file = io::FieldFile::create(f.decomposition().comm(), path, io_box(f));
+    const std::ptrdiff_t s = b.xm;
+    file.write_scalar("density", io::LocalField{density.data(), s});
+    file.write_scalar("pressure", io::LocalField{pressure.data(), s});
+    file.write_vector2("velocity", io::LocalField{ux.data(), s}, io::LocalField{uy.data(), s});
+    file.write_int32("cell_type", type.data(), s);
+    file.set_attribute("density", "unit", "kg/m^3");
+    file.set_attribute("pressure", "unit", "Pa (gauge)");
+    file.set_attribute("velocity", "unit", "m/s");
+    file.set_attribute("cell_type", "meaning", "0 fluid, 1 next to a wall, 2 pressure node, 3 velocity node, 4 outflow");
+    file.set_attribute("/", "step", step_);
+    file.set_attribute("/", "time_s", time_s());
+    file.set_attribute("/", "h_m", units_.h);
+    file.set_attribute("/", "dt_s", units_.dt);
+    file.set_attribute("/", "config", settings_.config_text);
+    file.close();
+  }
+  if (core::is_root()) {
+    if (!xdmf_) {
+      xdmf_ = std::make_unique<io::XdmfSeries>(settings_.output_dir + "/fields.xmf", f.decomposition().nx(),
+                                               f.decomposition().ny(), units_.h);
+    }
+    xdmf_->add(time_s(), name,
+               {{"density", "density", false}, {"pressure", "pressure", false}, {"velocity", "velocity", true},
+                {"cell_type", "cell_type", false}});
+  }
+  last_field_step_ = step_;
+}
+
+void Simulation::write_checkpoint() {
+  core::ScopedStage timed(timers_, stage_io_);
+  const lbm::LocalGrid& g = fluid_.grid();
+  const lbm::Planes& p = fluid_.current();
+  std::array<io::LocalField, 9> fields;
+  for (int k = 0; k < 9; ++k) fields[k] = io::LocalField{p[k] + g.index(0, 0), g.stride};
+  const io::CheckpointHeader header{step_, time_s(), settings_.config_text, fluid_.decomposition().nx(),
+                                    fluid_.decomposition().ny()};
+  const std::string path = core::format("%s/checkpoint-%lld.h5", settings_.output_dir.c_str(),
+                                        static_cast<long long>(step_));
+  io::write_checkpoint(fluid_.decomposition().comm(), path, io_box(fluid_), header, fields);
+}
+
+void Simulation::run() {
+  if (core::is_root()) {
+    const std::string path = settings_.output_dir + "/series.csv";
+    if (restarted_) {
+      series_.open_append(path, kSeriesColumns, static_cast<double>(step_));
+    } else {
+      series_.open(path, kSeriesColumns);
+    }
+  }
+  if (settings_.output_interval > 0 && !restarted_) write_fields();
+  loop_start_ = MPI_Wtime();
+  const double io_before = timers_.names().empty() ? 0.0 : 0.0;
+  (void)io_before;
+  while (step_ < settings_.end_step) {
+    {
+      core::ScopedStage t(timers_, stage_halo_);
+      fluid_.exchange_halo();
+    }
+    {
+      core::ScopedStage t(timers_, stage_boundary_);
+      fluid_.fill_boundaries();
+    }
+    {
+      core::ScopedStage t(timers_, stage_collide_);
+      fluid_.stream_collide();
+    }
+    ++step_;
+    const bool last = step_ == settings_.end_step;
+    if (step_ % settings_.check_interval == 0 || last) {
+      const Check c = check();
+      last_drift_ = drift(c);
+      last_max_speed_ = c.max_speed;
+      if (core::is_root()) {
+        series_.row({static_cast<double>(step_), time_s(), drift(c),
+                     units_.velocity_to_si(c.max_speed), c.max_speed});
+      }
+      if (c.bad_cell >= 0) {
+        const std::int64_t nx = fluid_.decomposition().nx();
+        const std::string msg = core::format(
+            "numerical instability at step %lld (t = %.6g s): cell (%lld, %lld) has density %.6g and |u| = %.6g "
+            "(lattice; limit run.max_lattice_velocity = %.3g)",
+            static_cast<long long>(step_), time_s(), static_cast<long long>(c.bad_cell % nx),
+            static_cast<long long>(c.bad_cell / nx), c.bad_rho * units_.rho, c.bad_speed,
+            settings_.max_lattice_velocity);
+        loop_seconds_ = MPI_Wtime() - loop_start_;
+        write_fields();
+        write_summary("unstable", static_cast<int>(core::ExitCode::kUnstable), msg);
+        throw core::UnstableError(msg);
+      }
+      progress(c, false);
+    }
+    if (settings_.output_interval > 0 && step_ % settings_.output_interval == 0) write_fields();
+    if (settings_.checkpoint_interval > 0 && step_ % settings_.checkpoint_interval == 0) write_checkpoint();
+  }
+  loop_seconds_ = MPI_Wtime() - loop_start_;
+  if (settings_.write_final && last_field_step_ != step_) write_fields();
+  Check final_check = check();
+  progress(final_check, true);
+  if (analysis_.at_end) analysis_.at_end(fluid_, time_s(), summary_);
+  write_summary("ok", 0, "done");
+}
+
+void Simulation::write_summary(const std::string& status, int exit_code, const std::string& message) {
+  const MPI_Comm comm = fluid_.decomposition().comm();
+  const std::vector<double> stage = timers_.max_over(comm);
+  int ranks = 1;
+  MPI_Comm_size(comm, &ranks);
+  if (!core::is_root()) return;
+  const auto& d = fluid_.decomposition();
+  const std::int64_t cells = d.nx() * d.ny();
+  const std::int64_t steps = step_ - start_step_;
+  // MLUPS of the time loop without output (the io stage).
+  const double io_s = stage[stage_io_];
+  const double compute_s = loop_seconds_ - io_s;
+  summary_.set("status", status);
+  summary_.set("exit_code", static_cast<std::int64_t>(exit_code));
+  summary_.set("message", message);
+  summary_.set("ranks", static_cast<std::int64_t>(ranks));
+  summary_.set("process_grid", core::format("%d x %d", d.procs_x(), d.procs_y()));
+  summary_.set("cells", cells);
+  summary_.set("steps", steps);
+  summary_.set("final_step", step_);
+  summary_.set("time_s", time_s());
+  summary_.set("wall_s", MPI_Wtime() - program_start_);
+  summary_.set("loop_s", loop_seconds_);
+  summary_.set("mlups", compute_s > 0.0 ? static_cast<double>(cells) * static_cast<double>(steps) / compute_s / 1e6 : 0.0);
+  summary_.set("mass_drift", last_drift_);
+  summary_.set("max_speed_m_s", units_.velocity_to_si(last_max_speed_));
+  summary_.set("halo_bytes_per_step_rank0", static_cast<std::int64_t>(fluid_.halo_bytes()));
+  for (std::size_t s = 0; s < stage.size(); ++s) summary_.set("time_" + timers_.names()[s] + "_s", stage[s]);
+  summary_.write(settings_.output_dir + "/summary.json");
+}
+
+}  // namespace bplbm::run

@@ -1,0 +1,410 @@
+#include "bplbm/scenes/scene.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "bplbm/core/error.hpp"
+#include "bplbm/core/log.hpp"
+
+namespace bplbm::scenes {
+namespace {
+
+using core::Config;
+using core::format;
+
+bool from_command_line(const Config& cfg, const std::string& key) { return cfg.where(key).rfind("--set", 0) == 0; }
+
+/// Of two keys that say the same thing in two ways (fluid.tau / time.dt, run.steps / run.end_time), returns
+/// the one that applies: exactly one must be given, except that a --set of one replaces the other from the file.
+std::string pick_alternative(const Config& cfg, const std::string& a, const std::string& b) {
+  const bool ga = cfg.given(a), gb = cfg.given(b);
+  if (!ga && !gb) cfg.fail(a, format("give one of '%s' and '%s'", a.c_str(), b.c_str()));
+  if (ga && gb) {
+    const bool ca = from_command_line(cfg, a), cb = from_command_line(cfg, b);
+    if (ca == cb) cfg.fail(a, format("'%s' and '%s' are alternatives: give only one", a.c_str(), b.c_str()));
+    const std::string& replaced = ca ? b : a;
+    (void)cfg.where(replaced);
+    // Reading the replaced key marks it as used: the command line deliberately overrides it.
+    if (replaced == "run.steps") {
+      (void)cfg.integer(replaced);
+    } else {
+      (void)cfg.real(replaced);
+    }
+    return ca ? a : b;
+  }
+  return ga ? a : b;
+}
+
+lbm::SideType side_type(const std::string& name) {
+  if (name == "periodic") return lbm::SideType::kPeriodic;
+  if (name == "wall") return lbm::SideType::kWall;
+  if (name == "pressure") return lbm::SideType::kPressure;
+  if (name == "velocity") return lbm::SideType::kVelocity;
+  if (name == "parabolic") return lbm::SideType::kParabolic;
+  return lbm::SideType::kOutflow;
+}
+
+struct Geometry {
+  std::int64_t nx, ny;
+  double h, lx, ly;
+};
+
+struct SideInput {
+  lbm::SideSpec spec;
+  double pressure_pa = 0.0;
+  double speed_m_s = 0.0;
+};
+
+SideInput read_side(const Config& cfg, lbm::Side side, const Geometry& geo, const core::Units& units) {
+  const std::string p = std::string("boundary.") + lbm::side_name(side) + ".";
+  const std::string type_name = cfg.string(p + "type");
+  SideInput in;
+  in.spec.type = side_type(type_name);
+  const std::string reason = p + "type is '" + type_name + "'";
+  for (const char* key : {"pressure", "velocity_x", "velocity_y", "velocity_max", "from", "to"}) {
+    cfg.explain_unused(p + key, reason);
+  }
+  const bool open = in.spec.type != lbm::SideType::kPeriodic && in.spec.type != lbm::SideType::kWall;
+  if (!open) return in;
+
+  // Segment: the cells whose centres lie in [from, to].
+  const bool along_y = side == lbm::Side::kLeft || side == lbm::Side::kRight;
+  const double length = along_y ? geo.ly : geo.lx;
+  const std::int64_t cells = along_y ? geo.ny : geo.nx;
+  const double from = cfg.given(p + "from") ? cfg.real(p + "from") : 0.0;
+  const double to = cfg.given(p + "to") ? cfg.real(p + "to") : length;
+  if (from >= to) cfg.fail(p + "to", format("must be greater than %sfrom (%g m)", p.c_str(), from));
+  if (to > length * (1.0 + 1e-12)) cfg.fail(p + "to", format("lies beyond the side's length %g m", length));
+  in.spec.segment_begin = std::max<std::int64_t>(0, static_cast<std::int64_t>(std::ceil(from / geo.h - 0.5)));
+  in.spec.segment_end =
+      std::min<std::int64_t>(cells, static_cast<std::int64_t>(std::floor(to / geo.h - 0.5)) + 1);
+  if (in.spec.segment_end <= in.spec.segment_begin) {
+    cfg.fail(p + "to", format("the segment [%g, %g] m contains no cell centre (h = %g m)", from, to, geo.h));
+  }
+
+  switch (in.spec.type) {
+    case lbm::SideType::kPressure:
+      in.pressure_pa = cfg.real(p + "pressure");
+      in.spec.density = units.density_from_gauge_pressure(in.pressure_pa);
+      if (in.spec.density <= 0.0) cfg.fail(p + "pressure", "gives a non-positive lattice density");
+      break;
+    case lbm::SideType::kVelocity: {
+      const double vx = cfg.real(p + "velocity_x"), vy = cfg.real(p + "velocity_y");
+      in.spec.velocity_x = units.velocity_to_lattice(vx);
+      in.spec.velocity_y = units.velocity_to_lattice(vy);
+      in.speed_m_s = std::hypot(vx, vy);
+      break;
+    }
+    case lbm::SideType::kParabolic:
+      in.speed_m_s = cfg.real(p + "velocity_max");
+      in.spec.velocity_max = units.velocity_to_lattice(in.speed_m_s);
+      break;
+    default:
+      break;
+  }
+  return in;
+}
+
+lbm::CollisionModel read_collision(const Config& cfg, double tau) {
+  const std::string name = cfg.string("fluid.collision");
+  const std::string reason = "fluid.collision is '" + name + "'";
+  for (const char* key : {"fluid.trt_magic", "fluid.mrt_s_e", "fluid.mrt_s_eps", "fluid.mrt_s_q"}) {
+    cfg.explain_unused(key, reason);
+  }
+  if (name == "bgk") return lbm::Bgk{1.0 / tau};
+  const double magic = cfg.real("fluid.trt_magic");
+  const lbm::Trt trt = lbm::Trt::from_tau(tau, magic);
+  if (name == "trt") return trt;
+  const double s_q = cfg.given("fluid.mrt_s_q") ? cfg.real("fluid.mrt_s_q") : trt.omega_minus;
+  return lbm::Mrt{cfg.real("fluid.mrt_s_e"), cfg.real("fluid.mrt_s_eps"), s_q, 1.0 / tau};
+}
+
+/// Reduces a sum over ranks.
+double sum_all(double v, MPI_Comm comm) {
+  double r = 0.0;
+  MPI_Allreduce(&v, &r, 1, MPI_DOUBLE, MPI_SUM, comm);
+  return r;
+}
+double max_all(double v, MPI_Comm comm) {
+  double r = 0.0;
+  MPI_Allreduce(&v, &r, 1, MPI_DOUBLE, MPI_MAX, comm);
+  return r;
+}
+
+}  // namespace
+
+Scene build_scene(const Config& cfg, MPI_Comm comm) {
+  Scene scene;
+  // Geometry: square cells, h = length / cells.
+  Geometry geo{cfg.integer("domain.nx"), cfg.integer("domain.ny"), 0.0, cfg.real("domain.length_x"),
+               cfg.real("domain.length_y")};
+  geo.h = geo.lx / static_cast<double>(geo.nx);
+  const double hy = geo.ly / static_cast<double>(geo.ny);
+  if (std::abs(hy - geo.h) > 1e-9 * geo.h) {
+    cfg.fail("domain.ny", format("cells must be square: length_y / ny = %.9g m but length_x / nx = %.9g m", hy,
+                                 geo.h));
+  }
+
+  // Time step and relaxation time.
+  const double nu = cfg.real("fluid.viscosity");
+  const double rho0 = cfg.real("fluid.density");
+  double tau, dt;
+  if (pick_alternative(cfg, "fluid.tau", "time.dt") == "fluid.tau") {
+    tau = cfg.real("fluid.tau");
+    dt = core::Units::dt_from_tau(tau, nu, geo.h);
+  } else {
+    dt = cfg.real("time.dt");
+    tau = 0.5 + 3.0 * nu * dt / (geo.h * geo.h);
+  }
+  scene.units = core::Units{geo.h, dt, rho0};
+  const core::Units& units = scene.units;
+  const double cs2 = units.cs2_si();
+  const double h = geo.h;
+
+  lbm::FluidParams params;
+  params.collision = read_collision(cfg, tau);
+  const double ax = cfg.real("fluid.acceleration_x"), ay = cfg.real("fluid.acceleration_y");
+  params.force_x = units.acceleration_to_lattice(ax);  // force density rho a with rho = 1 (lattice)
+  params.force_y = units.acceleration_to_lattice(ay);
+
+  // Boundaries.
+  lbm::SideSpecs sides;
+  std::array<SideInput, 4> side_in;
+  for (int s = 0; s < 4; ++s) {
+    side_in[s] = read_side(cfg, static_cast<lbm::Side>(s), geo, units);
+    sides[s] = side_in[s].spec;
+  }
+  const bool px = sides[0].type == lbm::SideType::kPeriodic, py = sides[2].type == lbm::SideType::kPeriodic;
+  if (px != (sides[1].type == lbm::SideType::kPeriodic)) {
+    cfg.fail(sides[0].type == lbm::SideType::kPeriodic ? "boundary.right.type" : "boundary.left.type",
+             "left and right must both be periodic or neither");
+  }
+  if (py != (sides[3].type == lbm::SideType::kPeriodic)) {
+    cfg.fail(sides[2].type == lbm::SideType::kPeriodic ? "boundary.top.type" : "boundary.bottom.type",
+             "bottom and top must both be periodic or neither");
+  }
+
+  // Run settings.
+  run::RunSettings& rs = scene.settings;
+  if (pick_alternative(cfg, "run.steps", "run.end_time") == "run.steps") {
+    rs.end_step = cfg.integer("run.steps");
+  } else {
+    rs.end_step = static_cast<std::int64_t>(std::ceil(cfg.real("run.end_time") / dt - 1e-9));
+  }
+  rs.check_interval = cfg.integer("run.check_interval");
+  rs.max_lattice_velocity = cfg.real("run.max_lattice_velocity");
+  rs.progress_interval_s = cfg.real("run.progress_interval");
+  rs.output_dir = cfg.string("output.dir");
+  rs.output_interval = cfg.integer("output.interval");
+  rs.checkpoint_interval = cfg.integer("output.checkpoint_interval");
+  rs.write_final = cfg.boolean("output.final");
+
+  // Initial state.
+  const std::string init = cfg.string("initial.type");
+  {
+    const std::string reason = "initial.type is '" + init + "'";
+    for (const char* key : {"initial.velocity_x", "initial.velocity_y", "initial.velocity", "initial.pressure",
+                            "initial.radius", "initial.x", "initial.y"}) {
+      cfg.explain_unused(key, reason);
+    }
+  }
+  double expected_speed = 0.0;  // m/s, for the Mach number estimate
+  double max_dp = 0.0;          // Pa, for the density variation estimate
+  for (const SideInput& s : side_in) expected_speed = std::max(expected_speed, s.speed_m_s);
+  for (int a = 0; a < 4; ++a) {
+    for (int b = 0; b < 4; ++b) {
+      if (sides[a].type == lbm::SideType::kPressure && sides[b].type == lbm::SideType::kPressure) {
+        max_dp = std::max(max_dp, std::abs(side_in[a].pressure_pa - side_in[b].pressure_pa));
+      }
+    }
+    if (sides[a].type == lbm::SideType::kPressure) max_dp = std::max(max_dp, std::abs(side_in[a].pressure_pa));
+  }
+  const double k_tg = 2.0 * std::numbers::pi / geo.lx;
+  double u0 = 0.0, pulse_p = 0.0, pulse_r = 1.0, pulse_x = 0.0, pulse_y = 0.0, uix = 0.0, uiy = 0.0;
+  if (init == "uniform") {
+    uix = cfg.real("initial.velocity_x");
+    uiy = cfg.real("initial.velocity_y");
+    expected_speed = std::max(expected_speed, std::hypot(uix, uiy));
+  } else if (init == "taylor-green") {
+    if (!px || !py) cfg.fail("initial.type", "taylor-green needs all four sides periodic");
+    if (std::abs(geo.lx - geo.ly) > 1e-12 * geo.lx) cfg.fail("initial.type", "taylor-green needs a square domain");
+    u0 = cfg.real("initial.velocity");
+    expected_speed = std::max(expected_speed, u0);
+    max_dp = std::max(max_dp, 0.5 * rho0 * u0 * u0);
+  } else if (init == "pulse") {
+    pulse_p = cfg.real("initial.pressure");
+    pulse_r = cfg.real("initial.radius");
+    pulse_x = cfg.real("initial.x");
+    pulse_y = cfg.real("initial.y");
+    max_dp = std::max(max_dp, std::abs(pulse_p));
+  }
+
+  // Channel estimates for the Mach number: Poiseuille peak between walls, driven by force or pressure.
+  const bool walls_y = sides[2].type == lbm::SideType::kWall && sides[3].type == lbm::SideType::kWall;
+  if (walls_y) {
+    expected_speed = std::max(expected_speed, std::abs(ax) * geo.ly * geo.ly / (8.0 * nu));
+    const double dp = std::abs(side_in[0].pressure_pa - side_in[1].pressure_pa);
+    if (sides[0].type == lbm::SideType::kPressure && sides[1].type == lbm::SideType::kPressure) {
+      expected_speed = std::max(expected_speed, dp / geo.lx * geo.ly * geo.ly / (8.0 * rho0 * nu));
+    }
+  }
+
+  // Analysis.
+  const std::string analysis = cfg.string("analysis.type");
+  if (analysis == "poiseuille") {
+    if (!walls_y || !px) cfg.fail("analysis.type", "poiseuille needs periodic left/right and wall bottom/top sides");
+    if (ax == 0.0) cfg.fail("fluid.acceleration_x", "poiseuille needs a non-zero body acceleration along x");
+    if (init != "rest") cfg.fail("initial.type", "poiseuille starts from rest");
+    // Exact: u(y) = a / (2 nu) y (H - y), walls half-way between the cell layers (lattice units).
+    const double al = params.force_x, nul = (tau - 0.5) / 3.0, hl = static_cast<double>(geo.ny);
+    scene.analysis.at_end = [=](const lbm::Fluid& f, double, io::Summary& summary) {
+      const auto& box = f.decomposition().box();
+      double err = 0.0, peak = 0.0;
+      for (std::int64_t j = 0; j < box.ym; ++j) {
+        const double y = static_cast<double>(box.ys + j) + 0.5;
+        const double exact = al / (2.0 * nul) * y * (hl - y);
+        peak = std::max(peak, std::abs(exact));
+        for (std::int64_t i = 0; i < box.xm; ++i) {
+          const lbm::Moments m = f.moments(i, j);
+          err = std::max(err, std::hypot(m.ux - exact, m.uy));
+        }
+      }
+      const MPI_Comm c = f.decomposition().comm();
+      summary.set("error_linf_rel", max_all(err, c) / max_all(peak, c));
+      summary.set("u_max_exact_m_s", units.velocity_to_si(max_all(peak, c)));
+    };
+  } else if (analysis == "channel") {
+    if (!walls_y || sides[0].type != lbm::SideType::kPressure || sides[1].type != lbm::SideType::kPressure) {
+      cfg.fail("analysis.type", "channel needs pressure left/right and wall bottom/top sides");
+    }
+    // Mid-channel profile against plane Poiseuille flow with the mean gradient between the pressure nodes,
+    // which sit at the cell centres of the first and last columns.
+    const double grad = (side_in[0].pressure_pa - side_in[1].pressure_pa) / ((static_cast<double>(geo.nx) - 1.0) * h);
+    const std::int64_t mid = geo.nx / 2;
+    scene.analysis.at_end = [=](const lbm::Fluid& f, double, io::Summary& summary) {
+      const auto& box = f.decomposition().box();
+      double err = 0.0, peak = 0.0;
+      if (mid >= box.xs && mid < box.xs + box.xm) {
+        for (std::int64_t j = 0; j < box.ym; ++j) {
+          const double y = (static_cast<double>(box.ys + j) + 0.5) * h;
+          const double exact = grad / (2.0 * rho0 * nu) * y * (geo.ly - y);
+          const lbm::Moments m = f.moments(mid - box.xs, j);
+          peak = std::max(peak, std::abs(exact));
+          err = std::max(err, std::hypot(units.velocity_to_si(m.ux) - exact, units.velocity_to_si(m.uy)));
+        }
+      }
+      const MPI_Comm c = f.decomposition().comm();
+      summary.set("error_linf_rel", max_all(err, c) / max_all(peak, c));
+      summary.set("u_max_exact_m_s", max_all(peak, c));
+    };
+  } else if (analysis == "taylor-green") {
+    if (init != "taylor-green") cfg.fail("analysis.type", "taylor-green needs initial.type = \"taylor-green\"");
+    scene.analysis.at_end = [=](const lbm::Fluid& f, double time_s, io::Summary& summary) {
+      const auto& box = f.decomposition().box();
+      const double decay = u0 * std::exp(-2.0 * nu * k_tg * k_tg * time_s);
+      double err2 = 0.0, ref2 = 0.0;
+      for (std::int64_t j = 0; j < box.ym; ++j) {
+        const double y = (static_cast<double>(box.ys + j) + 0.5) * h * k_tg;
+        for (std::int64_t i = 0; i < box.xm; ++i) {
+          const double x = (static_cast<double>(box.xs + i) + 0.5) * h * k_tg;
+          const lbm::Moments m = f.moments(i, j);
+          const double ux = -decay * std::cos(x) * std::sin(y), uy = decay * std::sin(x) * std::cos(y);
+          const double dx = units.velocity_to_si(m.ux) - ux, dy = units.velocity_to_si(m.uy) - uy;
+          err2 += dx * dx + dy * dy;
+          ref2 += ux * ux + uy * uy;
+        }
+      }
+      const MPI_Comm c = f.decomposition().comm();
+      summary.set("error_l2_rel", std::sqrt(sum_all(err2, c) / sum_all(ref2, c)));
+    };
+  }
+
+  // Derived quantities and safe-range warnings (SPEC §2, §5.5).
+  const double nul = (tau - 0.5) / 3.0;
+  const double ul = units.velocity_to_lattice(expected_speed);
+  const double mach = ul * std::sqrt(3.0);
+  const double drho = max_dp / (rho0 * cs2);
+  auto& d = scene.derived;
+  d.push_back(format("h = %.6g m", h));
+  d.push_back(format("dt = %.6g s", dt));
+  d.push_back(format("tau = %.8g (%s)", tau, lbm::collision_name(params.collision)));
+  if (std::holds_alternative<lbm::Trt>(params.collision)) {
+    d.push_back(format("tau_minus = %.8g (magic %.6g)", 1.0 / std::get<lbm::Trt>(params.collision).omega_minus,
+                       cfg.real("fluid.trt_magic")));
+  }
+  if (std::holds_alternative<lbm::Mrt>(params.collision)) {
+    const auto& m = std::get<lbm::Mrt>(params.collision);
+    d.push_back(format("mrt rates s_e = %.6g, s_eps = %.6g, s_q = %.6g, s_nu = %.6g", m.s_e, m.s_eps, m.s_q, m.s_nu));
+  }
+  d.push_back(format("lattice viscosity = %.6g", nul));
+  d.push_back(format("speed of sound = %.6g m/s", std::sqrt(cs2)));
+  d.push_back(format("expected max velocity = %.6g m/s = %.6g lattice, Mach = %.4g", expected_speed, ul, mach));
+  d.push_back(format("density variation from pressure differences = %.4g %%", 100.0 * drho));
+  d.push_back(format("body force (lattice) = (%.6g, %.6g)", params.force_x, params.force_y));
+  d.push_back(format("end step = %lld (t = %.6g s)", static_cast<long long>(rs.end_step),
+                     static_cast<double>(rs.end_step) * dt));
+  if (mach > 0.1) scene.warnings.push_back(format("Mach number %.3g > 0.1: compressibility errors grow", mach));
+  if (tau - 0.5 < 1e-3 && std::holds_alternative<lbm::Bgk>(params.collision)) {
+    scene.warnings.push_back(format("tau - 1/2 = %.3g < 1e-3 with BGK: expect instability; use trt or mrt", tau - 0.5));
+  }
+  if (drho > 0.05) {
+    scene.warnings.push_back(format("density variation %.3g %% > 5 %%: compressibility errors grow", 100.0 * drho));
+  }
+  if (ul > rs.max_lattice_velocity) {
+    scene.warnings.push_back(format("expected lattice velocity %.3g exceeds run.max_lattice_velocity %.3g", ul,
+                                    rs.max_lattice_velocity));
+  }
+
+  // Every key is read by now: reject what has no effect before any work starts.
+  cfg.check_all_used();
+  rs.config_text = cfg.resolved();
+
+  // Decomposition and fluid.
+  scene.decomposition = std::make_unique<parallel::Decomposition>(comm, geo.nx, geo.ny, px, py);
+  scene.fluid = std::make_unique<lbm::Fluid>(*scene.decomposition, params, sides);
+
+  if (init == "taylor-green") {
+    // Taylor–Green vortex (Taylor & Green 1937), with the non-equilibrium part of the velocity gradient
+    // so that the run starts on the Navier–Stokes manifold (Mei et al. 2006).
+    const double u0l = units.velocity_to_lattice(u0);
+    const double kl = k_tg * h;
+    scene.fluid->initialise(
+        [=](std::int64_t i, std::int64_t j) {
+          const double x = (static_cast<double>(i) + 0.5) * kl, y = (static_cast<double>(j) + 0.5) * kl;
+          const double rho = 1.0 - 0.75 * u0l * u0l * (std::cos(2.0 * x) + std::cos(2.0 * y));
+          return lbm::Moments{rho, -u0l * std::cos(x) * std::sin(y), u0l * std::sin(x) * std::cos(y)};
+        },
+        [=](std::int64_t i, std::int64_t j, const lbm::Moments& m, double* f) {
+          const double x = (static_cast<double>(i) + 0.5) * kl, y = (static_cast<double>(j) + 0.5) * kl;
+          const double dux_dx = u0l * kl * std::sin(x) * std::sin(y);
+          const double dux_dy = -u0l * kl * std::cos(x) * std::cos(y);
+          const double duy_dx = u0l * kl * std::cos(x) * std::cos(y);
+          const double duy_dy = -dux_dx;
+          for (int k = 0; k < lbm::d2q9::kQ; ++k) {
+            const double ex = lbm::d2q9::kEx[k], ey = lbm::d2q9::kEy[k];
+            const double q = (ex * ex - 1.0 / 3.0) * dux_dx + ex * ey * (dux_dy + duy_dx) + (ey * ey - 1.0 / 3.0) * duy_dy;
+            f[k] += -3.0 * tau * lbm::d2q9::kWeight[k] * m.rho * q;
+          }
+        });
+  } else {
+    const double uixl = units.velocity_to_lattice(uix), uiyl = units.velocity_to_lattice(uiy);
+    const double drho = pulse_p / (rho0 * cs2);
+    const bool pulse = init == "pulse";
+    scene.fluid->initialise(
+        [=](std::int64_t i, std::int64_t j) {
+          double rho = 1.0;
+          if (pulse) {
+            const double x = (static_cast<double>(i) + 0.5) * h - pulse_x;
+            const double y = (static_cast<double>(j) + 0.5) * h - pulse_y;
+            rho += drho * std::exp(-(x * x + y * y) / (pulse_r * pulse_r));
+          }
+          return lbm::Moments{rho, uixl, uiyl};
+        },
+        nullptr);
+  }
+
+  return scene;
+}
+
+}  // namespace bplbm::scenes

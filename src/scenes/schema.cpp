@@ -1,0 +1,148 @@
+#include "bplbm/scenes/schema.hpp"
+
+#include <limits>
+#include <string>
+
+namespace bplbm::scenes {
+namespace {
+
+using core::KeySpec;
+using core::KeyType;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+KeySpec integer(std::string name, std::string unit, std::string doc, std::string def, double min, double max) {
+  KeySpec s{std::move(name), KeyType::kInteger, std::move(unit), std::move(doc), std::move(def)};
+  s.min = min;
+  s.max = max;
+  return s;
+}
+
+KeySpec real(std::string name, std::string unit, std::string doc, std::string def, double min, double max,
+             bool min_exclusive = false) {
+  KeySpec s{std::move(name), KeyType::kReal, std::move(unit), std::move(doc), std::move(def)};
+  s.min = min;
+  s.max = max;
+  s.min_exclusive = min_exclusive;
+  return s;
+}
+
+KeySpec choice(std::string name, std::string doc, std::string def, std::vector<std::string> choices) {
+  KeySpec s{std::move(name), KeyType::kString, "", std::move(doc), std::move(def)};
+  s.choices = std::move(choices);
+  return s;
+}
+
+core::Schema build() {
+  core::Schema s;
+  // [domain]
+  KeySpec nx = integer("domain.nx", "cells", "lattice cells along x (the physical size is kept: h = length_x / nx)",
+                       "", 2, 1e6);
+  nx.required = true;
+  s.add(nx);
+  KeySpec ny = integer("domain.ny", "cells", "lattice cells along y; length_x / nx must equal length_y / ny", "", 2,
+                       1e6);
+  ny.required = true;
+  s.add(ny);
+  KeySpec lx = real("domain.length_x", "m", "physical length of the domain along x", "", 0, kInf, true);
+  lx.required = true;
+  s.add(lx);
+  KeySpec ly = real("domain.length_y", "m", "physical length of the domain along y", "", 0, kInf, true);
+  ly.required = true;
+  s.add(ly);
+
+  // [fluid]
+  s.add(real("fluid.density", "kg/m^3", "reference fluid density rho_0", "1000.0", 0, kInf, true));
+  KeySpec nu = real("fluid.viscosity", "m^2/s", "kinematic viscosity nu", "", 0, kInf, true);
+  nu.required = true;
+  s.add(nu);
+  s.add(choice("fluid.collision", "collision operator: bgk (Bhatnagar-Gross-Krook), trt (two relaxation times), "
+                                  "mrt (Lallemand & Luo 2000)",
+               "\"trt\"", {"bgk", "trt", "mrt"}));
+  s.add(real("fluid.tau", "-",
+             "relaxation time (sets dt = (tau - 1/2) h^2 / (3 nu)); give exactly one of fluid.tau and time.dt", "",
+             0.5, 100.0, true));
+  s.add(real("fluid.trt_magic", "-",
+             "TRT/MRT magic parameter Lambda = (tau+ - 1/2)(tau- - 1/2); 3/16 puts walls exactly half-way, "
+             "1/4 is the most stable",
+             "0.1875", 0, 100.0, true));
+  s.add(real("fluid.mrt_s_e", "-", "MRT relaxation rate of the energy moment e", "1.64", 0, 2, true));
+  s.add(real("fluid.mrt_s_eps", "-", "MRT relaxation rate of the energy-square moment epsilon", "1.54", 0, 2, true));
+  s.add(real("fluid.mrt_s_q", "-",
+             "MRT relaxation rate of the heat-flux moments q; default: from fluid.trt_magic as in TRT", "", 0, 2,
+             true));
+  s.add(real("fluid.acceleration_x", "m/s^2", "body acceleration (Guo forcing) along x", "0.0", -kInf, kInf));
+  s.add(real("fluid.acceleration_y", "m/s^2", "body acceleration (Guo forcing) along y", "0.0", -kInf, kInf));
+
+  // [time]
+  s.add(real("time.dt", "s", "LBM time step (sets tau = 1/2 + 3 nu dt / h^2); alternative to fluid.tau", "", 0,
+             kInf, true));
+
+  // [run]
+  s.add(integer("run.steps", "steps",
+                "the step at which the run ends, counted from t = 0 (also after a restart); alternative to "
+                "run.end_time",
+                "", 0, 1e12));
+  s.add(real("run.end_time", "s", "physical end time; the run ends at the first step with t >= end_time", "", 0,
+             kInf));
+  s.add(integer("run.check_interval", "steps", "steps between stability checks, progress and series rows", "100",
+                1, 1e9));
+  s.add(real("run.max_lattice_velocity", "-", "stability guard: largest |u| in lattice units before exit 3",
+             "0.3", 0, 1.0, true));
+  s.add(real("run.progress_interval", "s", "wall-clock seconds between progress lines (0: every check)", "10.0",
+             0, kInf));
+
+  // [output]
+  KeySpec dir{"output.dir", KeyType::kString, "", "output directory (created if missing)", ""};
+  dir.required = true;
+  s.add(dir);
+  s.add(integer("output.interval", "steps", "steps between field outputs (HDF5 + XDMF); 0 = none", "0", 0, 1e12));
+  s.add(integer("output.checkpoint_interval", "steps",
+                "steps between checkpoints OUTPUT_DIR/checkpoint-<step>.h5; 0 = none", "0", 0, 1e12));
+  s.add(KeySpec{"output.final", KeyType::kBoolean, "", "write the fields of the final step", "true"});
+
+  // [boundary.<side>]
+  for (const char* side : {"left", "right", "bottom", "top"}) {
+    const std::string p = std::string("boundary.") + side + ".";
+    KeySpec type = choice(p + "type", "boundary type of this side", "",
+                          {"periodic", "wall", "pressure", "velocity", "parabolic", "outflow"});
+    type.required = true;
+    s.add(type);
+    s.add(real(p + "pressure", "Pa", "pressure (gauge, relative to rho_0 c_s^2) of a pressure side", "", -kInf,
+               kInf));
+    s.add(real(p + "velocity_x", "m/s", "x velocity of a velocity side", "", -kInf, kInf));
+    s.add(real(p + "velocity_y", "m/s", "y velocity of a velocity side", "", -kInf, kInf));
+    s.add(real(p + "velocity_max", "m/s", "peak inflow speed of a parabolic side", "", -kInf, kInf));
+    s.add(real(p + "from", "m", "start of the open segment along the side (x for bottom/top, y for left/right); "
+                                "the rest of the side is a wall",
+               "", 0, kInf));
+    s.add(real(p + "to", "m", "end of the open segment along the side", "", 0, kInf));
+  }
+
+  // [initial]
+  s.add(choice("initial.type", "initial state: rest, uniform (velocity_x/y), taylor-green (vortex of "
+                               "amplitude velocity), pulse (Gaussian pressure pulse)",
+               "\"rest\"", {"rest", "uniform", "taylor-green", "pulse"}));
+  s.add(real("initial.velocity_x", "m/s", "uniform: initial x velocity", "", -kInf, kInf));
+  s.add(real("initial.velocity_y", "m/s", "uniform: initial y velocity", "", -kInf, kInf));
+  s.add(real("initial.velocity", "m/s", "taylor-green: velocity amplitude u_0", "", 0, kInf, true));
+  s.add(real("initial.pressure", "Pa", "pulse: peak gauge pressure", "", -kInf, kInf));
+  s.add(real("initial.radius", "m", "pulse: Gaussian radius", "", 0, kInf, true));
+  s.add(real("initial.x", "m", "pulse: centre x", "", -kInf, kInf));
+  s.add(real("initial.y", "m", "pulse: centre y", "", -kInf, kInf));
+
+  // [analysis]
+  s.add(choice("analysis.type",
+               "result computed at the end: none; poiseuille (body-force channel, summary error_linf_rel); "
+               "channel (pressure-driven, error_linf_rel); taylor-green (error_l2_rel)",
+               "\"none\"", {"none", "poiseuille", "channel", "taylor-green"}));
+  return s;
+}
+
+}  // namespace
+
+const core::Schema& input_schema() {
+  static const core::Schema schema = build();
+  return schema;
+}
+
+}  // namespace bplbm::scenes

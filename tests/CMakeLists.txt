@@ -1,0 +1,2 @@
+find_package(GTest REQUIRED)
+set(BPLBM_MPIEXEC_ENV OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1)
