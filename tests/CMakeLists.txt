@@ -1,2 +1,35 @@
 find_package(GTest REQUIRED)
-set(BPLBM_MPIEXEC_ENV OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1)
+
+# Open MPI as root (CI) and with more ranks than cores.
+set(BPLBM_MPI_ENV "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1")
+set(BPLBM_MPIEXEC ${MPIEXEC_EXECUTABLE} --oversubscribe)
+
+# Serial unit tests.
+add_executable(unit_tests unit/test_config.cpp unit/test_collision.cpp)
+target_link_libraries(unit_tests PRIVATE bplbm_lbm bplbm_core GTest::gtest_main)
+add_test(NAME unit COMMAND unit_tests)
+
+# MPI tests, run at several rank counts.
+add_executable(mpi_io_tests mpi/test_io.cpp)
+target_link_libraries(mpi_io_tests PRIVATE bplbm_io GTest::gtest)
+add_executable(mpi_lattice_tests mpi/test_lattice.cpp)
+target_link_libraries(mpi_lattice_tests PRIVATE bplbm_lbm PkgConfig::PETSC GTest::gtest)
+foreach(np 2 3 4)
+  add_test(NAME mpi_io_np${np} COMMAND ${BPLBM_MPIEXEC} -np ${np} $<TARGET_FILE:mpi_io_tests>)
+  add_test(NAME mpi_lattice_np${np} COMMAND ${BPLBM_MPIEXEC} -np ${np} $<TARGET_FILE:mpi_lattice_tests>)
+  set_tests_properties(mpi_io_np${np} mpi_lattice_np${np} PROPERTIES ENVIRONMENT "${BPLBM_MPI_ENV}")
+endforeach()
+add_test(NAME mpi_lattice_np4_grid4x1 COMMAND ${BPLBM_MPIEXEC} -np 4 $<TARGET_FILE:mpi_lattice_tests>
+         -da_processors_x 4 -da_processors_y 1)
+set_tests_properties(mpi_lattice_np4_grid4x1 PROPERTIES ENVIRONMENT "${BPLBM_MPI_ENV}")
+
+# Regression: shipped scenes against analytic values (tests/regression/regress.py documents each check).
+find_program(BPLBM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+set(REGRESS ${BPLBM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/regression/regress.py
+    --build ${PROJECT_BINARY_DIR} --inputs ${PROJECT_SOURCE_DIR}/inputs --tools ${PROJECT_SOURCE_DIR}/tools
+    --work ${CMAKE_CURRENT_BINARY_DIR}/regression-out --mpiexec ${MPIEXEC_EXECUTABLE})
+foreach(check poiseuille_trt poiseuille_bgk_order taylor_green_order decomposition_bitwise restart_bitwise
+        closed_box_mass channel_pressure bad_input xdmf stability_guard)
+  add_test(NAME regression_${check} COMMAND ${REGRESS} ${check})
+  set_tests_properties(regression_${check} PROPERTIES ENVIRONMENT "${BPLBM_MPI_ENV}" TIMEOUT 600)
+endforeach()

@@ -26,10 +26,14 @@ Decomposition::Decomposition(MPI_Comm comm, std::int64_t nx, std::int64_t ny, bo
   if (nx < 2 || ny < 2) throw core::InputError("domain.nx and domain.ny must be at least 2 cells");
 
   // PETSc's own check for too many ranks per axis aborts with a long message; give the user ours first.
+  // On a one-rank communicator the grid is 1 x 1 whatever the options say (serial reference runs in tests).
+  const bool use_options = size_ > 1;
   PetscInt opt_px = PETSC_DECIDE, opt_py = PETSC_DECIDE;
   PetscBool set_x = PETSC_FALSE, set_y = PETSC_FALSE;
-  check(PetscOptionsGetInt(nullptr, nullptr, "-da_processors_x", &opt_px, &set_x), "reading -da_processors_x");
-  check(PetscOptionsGetInt(nullptr, nullptr, "-da_processors_y", &opt_py, &set_y), "reading -da_processors_y");
+  if (use_options) {
+    check(PetscOptionsGetInt(nullptr, nullptr, "-da_processors_x", &opt_px, &set_x), "reading -da_processors_x");
+    check(PetscOptionsGetInt(nullptr, nullptr, "-da_processors_y", &opt_py, &set_y), "reading -da_processors_y");
+  }
   if ((set_x && (opt_px < 1 || size_ % opt_px != 0)) || (set_y && (opt_py < 1 || size_ % opt_py != 0)) ||
       (set_x && set_y && opt_px * opt_py != size_)) {
     throw core::InputError(core::format("-da_processors_x/-da_processors_y (%d x %d) do not multiply to %d ranks",
@@ -46,7 +50,7 @@ Decomposition::Decomposition(MPI_Comm comm, std::int64_t nx, std::int64_t ny, bo
   check(DMDACreate2d(comm, bx, by, DMDA_STENCIL_BOX, static_cast<PetscInt>(nx), static_cast<PetscInt>(ny),
                      PETSC_DECIDE, PETSC_DECIDE, 1, 1, nullptr, nullptr, &da),
         "DMDACreate2d");
-  check(DMSetFromOptions(da), "DMSetFromOptions");
+  if (use_options) check(DMSetFromOptions(da), "DMSetFromOptions");
   check(DMSetUp(da), "DMSetUp");
   dm_ = da;
 

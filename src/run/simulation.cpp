@@ -155,10 +155,11 @@ void Simulation::write_fields() {
     if (!xdmf_) {
       xdmf_ = std::make_unique<io::XdmfSeries>(settings_.output_dir + "/fields.xmf", f.decomposition().nx(),
                                                f.decomposition().ny(), units_.h);
+      if (restarted_) xdmf_->load_existing(time_s());  // keep the outputs before the restart
     }
     xdmf_->add(time_s(), name,
                {{"density", "density", false}, {"pressure", "pressure", false}, {"velocity", "velocity", true},
-                {"cell_type", "cell_type", false}});
+                {"cell_type", "cell_type", false, true}});
   }
   last_field_step_ = step_;
 }

@@ -1,0 +1,141 @@
+// Parallel lattice: the fields of a run on all ranks equal, bit for bit, those of the same run on one rank
+// (SPEC §8), for periodic, wall, Zou–He and outflow boundaries; the halo sends only boundary populations.
+#include <gtest/gtest.h>
+#include <mpi.h>
+#include <petscsys.h>
+
+#include <cmath>
+#include <vector>
+
+#include "bplbm/lbm/fluid.hpp"
+#include "bplbm/parallel/decomposition.hpp"
+
+namespace {
+
+using namespace bplbm;
+
+struct Case {
+  std::int64_t nx, ny;
+  lbm::SideSpecs sides;
+  lbm::FluidParams params;
+};
+
+// Runs `steps` steps on `comm` and returns (rho, ux, uy) of every global cell, on every rank.
+std::vector<double> run(const Case& c, MPI_Comm comm, int steps) {
+  const bool px = c.sides[0].type == lbm::SideType::kPeriodic, py = c.sides[2].type == lbm::SideType::kPeriodic;
+  parallel::Decomposition dec(comm, c.nx, c.ny, px, py);
+  lbm::Fluid fluid(dec, c.params, c.sides);
+  const double kx = 2.0 * M_PI / static_cast<double>(c.nx), ky = 2.0 * M_PI / static_cast<double>(c.ny);
+  fluid.initialise(
+      [&](std::int64_t i, std::int64_t j) {
+        const double x = (static_cast<double>(i) + 0.5) * kx, y = (static_cast<double>(j) + 0.5) * ky;
+        return lbm::Moments{1.0 + 0.01 * std::sin(x + 2.0 * y), 0.03 * std::cos(x) * std::sin(y),
+                            -0.02 * std::sin(x) * std::cos(y)};
+      },
+      nullptr);
+  for (int s = 0; s < steps; ++s) {
+    fluid.exchange_halo();
+    fluid.fill_boundaries();
+    fluid.stream_collide();
+  }
+  std::vector<double> local(static_cast<std::size_t>(3 * c.nx * c.ny), 0.0);
+  const auto& b = dec.box();
+  for (std::int64_t j = 0; j < b.ym; ++j) {
+    for (std::int64_t i = 0; i < b.xm; ++i) {
+      const lbm::Moments m = fluid.moments(i, j);
+      const std::size_t g = static_cast<std::size_t>(3 * ((b.ys + j) * c.nx + b.xs + i));
+      local[g] = m.rho;
+      local[g + 1] = m.ux;
+      local[g + 2] = m.uy;
+    }
+  }
+  // Each cell is written by exactly one rank; the sum with zeros elsewhere is exact.
+  std::vector<double> global(local.size());
+  MPI_Allreduce(local.data(), global.data(), static_cast<int>(local.size()), MPI_DOUBLE, MPI_SUM, comm);
+  return global;
+}
+
+void expect_bitwise_equal(const Case& c, int steps) {
+  const std::vector<double> parallel_run = run(c, MPI_COMM_WORLD, steps);
+  const std::vector<double> serial_run = run(c, MPI_COMM_SELF, steps);
+  std::size_t differ = 0;
+  for (std::size_t n = 0; n < serial_run.size(); ++n) {
+    if (parallel_run[n] != serial_run[n]) ++differ;  // bitwise
+  }
+  EXPECT_EQ(differ, 0u);
+  for (double v : serial_run) ASSERT_TRUE(std::isfinite(v));
+}
+
+lbm::SideSpec side(lbm::SideType t) {
+  lbm::SideSpec s;
+  s.type = t;
+  return s;
+}
+
+TEST(Lattice, PeriodicRunIsDecompositionInvariant) {
+  Case c{23, 17, {}, {}};
+  for (auto& s : c.sides) s = side(lbm::SideType::kPeriodic);
+  for (lbm::CollisionModel op : {lbm::CollisionModel{lbm::Bgk{1.0 / 0.7}},
+                                 lbm::CollisionModel{lbm::Trt::from_tau(0.6, 0.1875)},
+                                 lbm::CollisionModel{lbm::Mrt{1.64, 1.54, 1.9, 1.0 / 0.6}}}) {
+    c.params.collision = op;
+    expect_bitwise_equal(c, 40);
+  }
+}
+
+TEST(Lattice, ForcedChannelWithWallsIsDecompositionInvariant) {
+  Case c{19, 21, {}, {}};
+  c.sides = {side(lbm::SideType::kPeriodic), side(lbm::SideType::kPeriodic), side(lbm::SideType::kWall),
+             side(lbm::SideType::kWall)};
+  c.params.collision = lbm::Trt::from_tau(0.8, 0.1875);
+  c.params.force_x = 1e-5;
+  c.params.force_y = -2e-6;
+  expect_bitwise_equal(c, 40);
+}
+
+TEST(Lattice, OpenBoundariesAreDecompositionInvariant) {
+  // Pressure inlet on a segment of the left side, parabolic inlet at the bottom, outflow right, wall top.
+  Case c{26, 18, {}, {}};
+  lbm::SideSpec left = side(lbm::SideType::kPressure);
+  left.segment_begin = 3;
+  left.segment_end = 14;
+  left.density = 1.002;
+  lbm::SideSpec bottom = side(lbm::SideType::kParabolic);
+  bottom.segment_begin = 4;
+  bottom.segment_end = 20;
+  bottom.velocity_max = 0.02;
+  lbm::SideSpec right = side(lbm::SideType::kOutflow);
+  right.segment_begin = 2;
+  right.segment_end = 17;
+  c.sides = {left, right, bottom, side(lbm::SideType::kWall)};
+  c.params.collision = lbm::Mrt{1.64, 1.54, 1.9, 1.0 / 0.7};
+  expect_bitwise_equal(c, 60);
+}
+
+TEST(Lattice, HaloSendsOnlyBoundaryPopulations) {
+  parallel::Decomposition dec(MPI_COMM_WORLD, 40, 30, true, true);
+  lbm::Fluid fluid(dec, lbm::FluidParams{}, {side(lbm::SideType::kPeriodic), side(lbm::SideType::kPeriodic),
+                                             side(lbm::SideType::kPeriodic), side(lbm::SideType::kPeriodic)});
+  const auto& b = dec.box();
+  // 3 populations per edge cell on each of 4 edges, 1 per corner.
+  const std::size_t expected = sizeof(double) * static_cast<std::size_t>(3 * (2 * b.xm + 2 * b.ym) + 4);
+  EXPECT_EQ(fluid.halo_bytes(), expected);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  ::testing::InitGoogleTest(&argc, argv);
+  PetscInitialize(&argc, &argv, nullptr, nullptr);
+  int rank = 0;
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  if (rank != 0) {
+    auto& listeners = ::testing::UnitTest::GetInstance()->listeners();
+    delete listeners.Release(listeners.default_result_printer());
+  }
+  const int result = RUN_ALL_TESTS();
+  int worst = 0;
+  MPI_Allreduce(&result, &worst, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+  PetscFinalize();
+  return worst;
+}

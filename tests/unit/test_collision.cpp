@@ -1,0 +1,119 @@
+// Collision operators and Zou–He reconstruction: conservation, fixed points and equivalences, to round-off.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "bplbm/lbm/boundary.hpp"
+#include "bplbm/lbm/collision.hpp"
+
+namespace {
+
+using namespace bplbm::lbm;
+
+// A near-equilibrium random state (stored shifted, f - w).
+std::array<double, 9> random_state(std::mt19937& gen, double rho, double ux, double uy) {
+  std::uniform_real_distribution<double> noise(-1e-3, 1e-3);
+  std::array<double, 9> f;
+  for (int k = 0; k < 9; ++k) f[k] = d2q9::equilibrium_shifted(k, rho, ux, uy) + noise(gen) * d2q9::kWeight[k];
+  return f;
+}
+
+void moments(const std::array<double, 9>& f, double& rho, double& jx, double& jy) {
+  rho = 1.0;
+  jx = jy = 0.0;
+  for (int k = 0; k < 9; ++k) {
+    rho += f[k];
+    jx += d2q9::kEx[k] * f[k];
+    jy += d2q9::kEy[k] * f[k];
+  }
+}
+
+template <class Op>
+void expect_conserves(const Op& op) {
+  std::mt19937 gen(42);
+  for (int trial = 0; trial < 100; ++trial) {
+    auto f = random_state(gen, 1.02, 0.05, -0.03);
+    double r0, x0, y0, r1, x1, y1;
+    moments(f, r0, x0, y0);
+    op.template collide<false>(f.data(), 0.0, 0.0);
+    moments(f, r1, x1, y1);
+    EXPECT_NEAR(r1, r0, 1e-15);
+    EXPECT_NEAR(x1, x0, 1e-15);
+    EXPECT_NEAR(y1, y0, 1e-15);
+    // Forced: the momentum grows by exactly the force, mass stays.
+    auto g = random_state(gen, 0.98, -0.02, 0.04);
+    moments(g, r0, x0, y0);
+    op.template collide<true>(g.data(), 1e-4, -2e-4);
+    moments(g, r1, x1, y1);
+    EXPECT_NEAR(r1, r0, 1e-15);
+    EXPECT_NEAR(x1 - x0, 1e-4, 1e-15);
+    EXPECT_NEAR(y1 - y0, -2e-4, 1e-15);
+  }
+}
+
+template <class Op>
+void expect_equilibrium_fixed(const Op& op) {
+  std::array<double, 9> f;
+  for (int k = 0; k < 9; ++k) f[k] = d2q9::equilibrium_shifted(k, 1.01, 0.04, 0.02);
+  const auto before = f;
+  op.template collide<false>(f.data(), 0.0, 0.0);
+  // MRT's epsilon equilibrium matches the second-order f^eq only to O(u^4): allow for it.
+  for (int k = 0; k < 9; ++k) EXPECT_NEAR(f[k], before[k], 1e-6) << "k = " << k;
+}
+
+TEST(Collision, BgkConservesMassAndMomentum) { expect_conserves(Bgk{1.0 / 0.7}); }
+TEST(Collision, TrtConservesMassAndMomentum) { expect_conserves(Trt::from_tau(0.51, 0.1875)); }
+TEST(Collision, MrtConservesMassAndMomentum) { expect_conserves(Mrt{1.64, 1.54, 1.9, 1.0 / 0.6}); }
+
+TEST(Collision, EquilibriumIsAFixedPoint) {
+  expect_equilibrium_fixed(Bgk{1.0 / 0.8});
+  expect_equilibrium_fixed(Trt::from_tau(0.8, 0.25));
+  expect_equilibrium_fixed(Mrt{1.2, 1.3, 1.4, 1.0 / 0.8});
+}
+
+TEST(Collision, TrtWithEqualRatesIsBgk) {
+  std::mt19937 gen(1);
+  for (int trial = 0; trial < 20; ++trial) {
+    auto a = random_state(gen, 1.0, 0.03, 0.01), b = a;
+    Bgk{1.0 / 0.9}.collide<true>(a.data(), 2e-5, 1e-5);
+    Trt{1.0 / 0.9, 1.0 / 0.9}.collide<true>(b.data(), 2e-5, 1e-5);
+    for (int k = 0; k < 9; ++k) EXPECT_NEAR(a[k], b[k], 1e-16);
+  }
+}
+
+TEST(Collision, MrtWithEvenAndOddRatesIsTrt) {
+  // MRT with s_e = s_eps = s_nu = omega+ and s_q = omega- relaxes exactly like TRT, forcing included.
+  const Trt trt = Trt::from_tau(0.65, 0.1875);
+  const Mrt mrt{trt.omega_plus, trt.omega_plus, trt.omega_minus, trt.omega_plus};
+  std::mt19937 gen(7);
+  for (int trial = 0; trial < 20; ++trial) {
+    auto a = random_state(gen, 1.03, -0.04, 0.02), b = a;
+    trt.collide<true>(a.data(), -3e-5, 4e-5);
+    mrt.collide<true>(b.data(), -3e-5, 4e-5);
+    for (int k = 0; k < 9; ++k) EXPECT_NEAR(a[k], b[k], 1e-16);
+  }
+}
+
+TEST(ZouHe, PressureNodeTakesItsDensityAndVelocityNodeItsVelocity) {
+  std::mt19937 gen(3);
+  for (Side side : {Side::kLeft, Side::kRight, Side::kBottom, Side::kTop}) {
+    auto f = random_state(gen, 1.0, 0.02, 0.01);
+    ZouHeNode p{0, side, true, 1.004, 0.0, 0.0};
+    BoundaryConditions::reconstruct(p, f.data());
+    double rho, jx, jy;
+    moments(f, rho, jx, jy);
+    EXPECT_NEAR(rho, 1.004, 1e-15) << side_name(side);
+    // Tangential velocity is zero at a pressure node.
+    const bool vertical = side == Side::kLeft || side == Side::kRight;
+    EXPECT_NEAR(vertical ? jy : jx, 0.0, 1e-15) << side_name(side);
+
+    auto g = random_state(gen, 1.0, 0.02, 0.01);
+    ZouHeNode v{0, side, false, 0.0, 0.03, -0.01};
+    BoundaryConditions::reconstruct(v, g.data());
+    moments(g, rho, jx, jy);
+    EXPECT_NEAR(jx / rho, 0.03, 1e-15) << side_name(side);
+    EXPECT_NEAR(jy / rho, -0.01, 1e-15) << side_name(side);
+  }
+}
+
+}  // namespace
