@@ -27,15 +27,21 @@ struct Bgk {
     }
     const double usq = 1.5 * (ux * ux + uy * uy);
     const double force_scale = 1.0 - 0.5 * omega;
-    for (int k = 0; k < kQ; ++k) {
-      const double eu = kEx[k] * ux + kEy[k] * uy;
-      const double feq = kWeight[k] * (drho + rho * (3.0 * eu + 4.5 * eu * eu - usq));
-      f[k] += omega * (feq - f[k]);
-      if constexpr (kForced) {
-        const double ef = kEx[k] * fx + kEy[k] * fy;
-        f[k] += force_scale * kWeight[k] * (3.0 * (ef - (ux * fx + uy * fy)) + 9.0 * eu * ef);
-      }
-    }
+    const double uf = ux * fx + uy * fy;
+    // Written out per direction so that the compiler vectorises across cells.
+    auto relax = [&](double& fk, double w, double eu, double ef) {
+      fk += omega * (w * (drho + rho * (3.0 * eu + 4.5 * eu * eu - usq)) - fk);
+      if constexpr (kForced) fk += force_scale * w * (3.0 * (ef - uf) + 9.0 * eu * ef);
+    };
+    relax(f[0], kW0, 0.0, 0.0);
+    relax(f[1], kW1, ux, fx);
+    relax(f[2], kW1, uy, fy);
+    relax(f[3], kW1, -ux, -fx);
+    relax(f[4], kW1, -uy, -fy);
+    relax(f[5], kW2, ux + uy, fx + fy);
+    relax(f[6], kW2, uy - ux, fy - fx);
+    relax(f[7], kW2, -ux - uy, -fx - fy);
+    relax(f[8], kW2, ux - uy, fx - fy);
   }
 };
 
@@ -69,25 +75,24 @@ struct Trt {
     // Rest population: purely symmetric.
     f[0] += omega_plus * (kW0 * (drho - rho * usq) - f[0]);
     if constexpr (kForced) f[0] += sp * kW0 * (-3.0 * uf);
-    // Pairs (k, opposite k) with k = 1, 2, 5, 6.
-    constexpr int kPairs[4] = {1, 2, 5, 6};
-    for (int p = 0; p < 4; ++p) {
-      const int k = kPairs[p], o = kOpposite[k];
-      const double w = kWeight[k];
-      const double eu = kEx[k] * ux + kEy[k] * uy;
+    // Pairs (k, opposite k), written out so that the compiler vectorises across cells.
+    auto pair = [&](double& fk, double& fo, double w, double eu, double ef) {
       const double eq_plus = w * (drho + rho * (4.5 * eu * eu - usq));
       const double eq_minus = w * rho * 3.0 * eu;
-      const double f_plus = 0.5 * (f[k] + f[o]), f_minus = 0.5 * (f[k] - f[o]);
+      const double f_plus = 0.5 * (fk + fo), f_minus = 0.5 * (fk - fo);
       double d_plus = omega_plus * (eq_plus - f_plus);
       double d_minus = omega_minus * (eq_minus - f_minus);
       if constexpr (kForced) {
-        const double ef = kEx[k] * fx + kEy[k] * fy;
         d_plus += sp * w * (9.0 * eu * ef - 3.0 * uf);
         d_minus += sm * w * 3.0 * ef;
       }
-      f[k] += d_plus + d_minus;
-      f[o] += d_plus - d_minus;
-    }
+      fk += d_plus + d_minus;
+      fo += d_plus - d_minus;
+    };
+    pair(f[1], f[3], kW1, ux, fx);
+    pair(f[2], f[4], kW1, uy, fy);
+    pair(f[5], f[7], kW2, ux + uy, fx + fy);
+    pair(f[6], f[8], kW2, uy - ux, fy - fx);
   }
 };
 

@@ -1,10 +1,8 @@
 // The D2Q9 velocity set (Qian, d'Humières & Lallemand 1992). Kernel header: no MPI, no allocation.
 //
-//   6   2   5        index: 0 rest, 1 E, 2 N, 3 W, 4 S, 5 NE, 6 NW, 7 SW, 8 SE
-//     \ | /
-//   3 - 0 - 1
-//     / | \
-//   7   4   8
+//   6 2 5     index: 0 rest, 1 E, 2 N, 3 W, 4 S, 5 NE, 6 NW, 7 SW, 8 SE
+//   3 0 1
+//   7 4 8
 #pragma once
 
 namespace bplbm::lbm::d2q9 {

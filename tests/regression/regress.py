@@ -1,0 +1,266 @@
+#!/usr/bin/python3
+"""Regression checks of the shipped scenes against analytic values (run by ctest).
+
+Usage: regress.py CHECK --build BUILD --inputs INPUTS --tools TOOLS --work WORKDIR [--mpiexec mpirun]
+
+Each check runs bplbm-mpi on a shipped input and asserts numbers against a reference with a stated
+tolerance; it prints what it measured and ends with a line 'N passed, M failed'.
+"""
+import argparse
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+import time
+
+import h5py
+import numpy as np
+
+ARGS = None
+RESULTS = []
+
+
+def expect(ok, what):
+    RESULTS.append(bool(ok))
+    print(("PASS " if ok else "FAIL ") + what, flush=True)
+
+
+def run(inputfile, name, ranks=2, sets=(), extra=(), expect_code=0):
+    """Runs the solver; returns (exit code, summary dict or None, output text, wall seconds)."""
+    out = os.path.join(ARGS.work, name)
+    shutil.rmtree(out, ignore_errors=True)
+    cmd = [ARGS.mpiexec, "--oversubscribe", "-np", str(ranks), os.path.join(ARGS.build, "bplbm-mpi"),
+           inputfile, "--set", "output.dir=" + out, "--set", "run.progress_interval=1e9"]
+    for s in sets:
+        cmd += ["--set", s]
+    cmd += list(extra)
+    t0 = time.time()
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=900)
+    wall = time.time() - t0
+    text = p.stdout + p.stderr
+    if expect_code is not None and p.returncode != expect_code:
+        print(text[-4000:])
+        print("command:", " ".join(cmd))
+    summary = None
+    path = os.path.join(out, "summary.json")
+    if os.path.exists(path):
+        with open(path) as f:
+            summary = json.load(f)
+    return p.returncode, summary, text, wall
+
+
+def inp(name):
+    return os.path.join(ARGS.inputs, name)
+
+
+def final_fields(name):
+    out = os.path.join(ARGS.work, name)
+    files = sorted(f for f in os.listdir(out) if f.startswith("fields-") and f.endswith(".h5"))
+    return os.path.join(out, files[-1])
+
+
+def datasets(path):
+    with h5py.File(path, "r") as f:
+        return {k: np.array(f[k]) for k in f.keys()}
+
+
+def bitwise_equal(a, b):
+    da, db = datasets(a), datasets(b)
+    if da.keys() != db.keys():
+        return False
+    return all(da[k].dtype == db[k].dtype and da[k].shape == db[k].shape and da[k].tobytes() == db[k].tobytes()
+               for k in da)
+
+
+# --- checks ---------------------------------------------------------------------------------------------
+
+def check_poiseuille_trt():
+    """TRT with magic 3/16 and half-way bounce-back reproduces Poiseuille flow exactly (tolerance 1e-8)."""
+    code, s, _, _ = run(inp("poiseuille.cfg"), "poiseuille-trt", sets=["fluid.collision=trt"])
+    expect(code == 0, "poiseuille.cfg trt exits 0")
+    err = s["error_linf_rel"]
+    expect(err <= 1e-8, f"poiseuille trt error_linf_rel = {err:.3e} <= 1e-8")
+
+
+def observed_orders(errors):
+    return [math.log(errors[i] / errors[i + 1]) / math.log(2.0) for i in range(len(errors) - 1)]
+
+
+def check_poiseuille_bgk_order():
+    """BGK's wall slip error falls as h^2 (ny = 8, 16, 32 at fixed tau): observed order within [1.8, 2.2]."""
+    errors = []
+    for ny in (8, 16, 32):
+        code, s, _, _ = run(inp("poiseuille.cfg"), f"poiseuille-bgk-{ny}",
+                            sets=["fluid.collision=bgk", f"domain.ny={ny}", f"domain.length_x={4e-3 / ny!r}",
+                                  "run.end_time=2.9296875"])
+        expect(code == 0, f"poiseuille bgk ny={ny} exits 0")
+        errors.append(s["error_linf_rel"])
+    orders = observed_orders(errors)
+    print("errors", errors, "orders", orders)
+    for o in orders:
+        expect(1.8 <= o <= 2.2, f"poiseuille bgk order {o:.3f} in [1.8, 2.2]")
+
+
+def check_taylor_green_order():
+    """Taylor-Green vortex, diffusive scaling, 32/64/128 cells on 2 ranks: observed order in [1.8, 2.2]."""
+    errors = []
+    for n in (32, 64, 128):
+        code, s, _, _ = run(inp("taylor-green.cfg"), f"tg-{n}", sets=[f"domain.nx={n}", f"domain.ny={n}"])
+        expect(code == 0, f"taylor-green n={n} exits 0")
+        errors.append(s["error_l2_rel"])
+    orders = observed_orders(errors)
+    print("errors", errors, "orders", orders)
+    for o in orders:
+        expect(1.8 <= o <= 2.2, f"taylor-green order {o:.3f} in [1.8, 2.2]")
+
+
+def check_decomposition_bitwise():
+    """taylor-green.cfg and poiseuille.cfg on 1, 2, 3, 4 ranks (and a 1 x 4 grid): identical HDF5 datasets."""
+    for cfg, sets in (("taylor-green.cfg", []), ("poiseuille.cfg", ["run.steps=5000"])):
+        ref = None
+        for ranks, extra in ((1, []), (2, []), (3, []), (4, []), (4, ["-da_processors_x", "1", "-da_processors_y", "4"])):
+            name = f"decomp-{cfg}-{ranks}-{len(extra)}"
+            code, _, _, _ = run(inp(cfg), name, ranks=ranks, sets=sets, extra=extra)
+            expect(code == 0, f"{cfg} on {ranks} ranks {' '.join(extra)} exits 0")
+            path = final_fields(name)
+            if ref is None:
+                ref = path
+            else:
+                expect(bitwise_equal(ref, path), f"{cfg}: {ranks} ranks {' '.join(extra)} bitwise equal to 1 rank")
+
+
+def check_restart_bitwise():
+    """400 steps straight on 2 ranks == 200 steps + checkpoint on 2 ranks, restarted on 3 ranks to 400."""
+    cfg = inp("taylor-green.cfg")
+    code, _, _, _ = run(cfg, "restart-straight", ranks=2, sets=["run.steps=400"])
+    expect(code == 0, "straight run exits 0")
+    code, _, _, _ = run(cfg, "restart-first", ranks=2, sets=["run.steps=200", "output.checkpoint_interval=200"])
+    expect(code == 0, "first half exits 0")
+    checkpoint = os.path.join(ARGS.work, "restart-first", "checkpoint-200.h5")
+    expect(os.path.exists(checkpoint), "checkpoint-200.h5 written")
+    code, s, _, _ = run(cfg, "restart-second", ranks=3, sets=["run.steps=400"], extra=["--restart", checkpoint])
+    expect(code == 0 and s["final_step"] == 400, "restarted run on 3 ranks reaches step 400")
+    expect(bitwise_equal(final_fields("restart-straight"), final_fields("restart-second")),
+           "restarted fields bitwise equal to the straight run")
+
+
+def check_closed_box_mass():
+    """Closed box, 10^4 steps: |mass drift| <= 1e-12 relative."""
+    code, s, _, _ = run(inp("closed-box.cfg"), "closed-box")
+    expect(code == 0, "closed-box exits 0")
+    expect(s["steps"] == 10000, "closed box ran 10^4 steps")
+    expect(abs(s["mass_drift"]) <= 1e-12, f"closed box mass drift {s['mass_drift']:.3e} <= 1e-12")
+
+
+def check_channel_pressure():
+    """Zou-He pressure-driven channel: mid-channel profile within 1 % of plane Poiseuille flow."""
+    code, s, _, _ = run(inp("channel.cfg"), "channel")
+    expect(code == 0, "channel exits 0")
+    expect(s["error_linf_rel"] <= 0.01, f"channel error_linf_rel = {s['error_linf_rel']:.3e} <= 0.01")
+
+
+def check_xdmf():
+    """Every XDMF DataItem resolves to an existing HDF5 dataset of the stated shape."""
+    code, _, _, _ = run(inp("channel.cfg"), "xdmf", sets=["run.steps=2000", "output.interval=500"])
+    expect(code == 0, "channel with outputs exits 0")
+    p = subprocess.run([os.path.join(ARGS.tools, "check-xdmf"), os.path.join(ARGS.work, "xdmf")],
+                       capture_output=True, text=True)
+    print(p.stdout[-2000:])
+    expect(p.returncode == 0, "tools/check-xdmf passes")
+
+
+def check_stability_guard():
+    """The stability guard stops with exit 3, names step and cell, and writes status 'unstable'."""
+    code, s, text, _ = run(inp("taylor-green.cfg"), "unstable", sets=["run.max_lattice_velocity=1e-4"],
+                           expect_code=3)
+    expect(code == 3, f"exit code 3 (got {code})")
+    expect(s is not None and s["status"] == "unstable", "summary.json status is 'unstable'")
+    expect("step" in text and "cell (" in text, "message names the step and the cell")
+
+
+BAD_CASES = [
+    # (name, file content or None for a missing file, extra args, expected exit code, expected text)
+    ("unknown key", "[domain]\nnx = 8\nny = 8\nlength_x = 1.0\nlength_y = 1.0\nnz = 3\n", [], 2, "nz"),
+    ("misspelt key", None, ["--set", "domain.nxx=16"], 2, "did you mean"),
+    ("duplicate key", "[domain]\nnx = 8\nnx = 9\n", [], 2, "duplicate"),
+    ("wrong type", None, ["--set", "domain.nx=abc"], 2, "domain.nx"),
+    ("real for integer", None, ["--set", "domain.nx=64.0"], 2, "integer"),
+    ("nan", None, ["--set", "fluid.viscosity=nan"], 2, "finite"),
+    ("out of range", None, ["--set", "fluid.tau=0.4"], 2, "fluid.tau"),
+    ("bad choice", None, ["--set", "fluid.collision=bkg"], 2, "bgk"),
+    ("inconsistent cells", None, ["--set", "domain.ny=50"], 2, "square"),
+    ("both tau and dt", None, ["--set", "time.dt=1e-3", "--set", "fluid.tau=0.7"], 2, "alternatives"),
+    ("key without effect", None, ["--set", "boundary.left.pressure=5"], 2, "no effect"),
+    ("broken syntax", "[domain\nnx = 8\n", [], 2, ":1"),
+    ("empty file", "", [], 2, "empty"),
+    ("binary file", b"\x7fELF\x00\x01\x02\x03" * 64, [], 2, "binary"),
+    ("missing file", None, ["MISSING"], 4, "does not exist"),
+    ("malformed --set", None, ["--set", "domain.nx"], 2, "--set"),
+    ("--set without value", None, ["--set"], 2, "--set"),
+    ("unknown option", None, ["--frobnicate"], 2, "unknown option"),
+    ("output dir cannot be created", None, ["--set", "output.dir=/proc/bplbm/out"], 4, "output.dir"),
+    ("bad process grid", None, ["-da_processors_x", "3"], 2, "da_processors"),
+]
+
+
+def check_bad_input():
+    """Bad input: exit 2 (4 for I/O), a message that names the problem, under 20 s, no crash text."""
+    good = inp("taylor-green.cfg")
+    for name, content, extra, want, needle in BAD_CASES:
+        path = good
+        if content is not None:
+            path = os.path.join(ARGS.work, "bad-input.cfg")
+            os.makedirs(ARGS.work, exist_ok=True)
+            with open(path, "wb") as f:
+                f.write(content.encode() if isinstance(content, str) else content)
+        args = list(extra)
+        if "MISSING" in args:
+            args.remove("MISSING")
+            path = os.path.join(ARGS.work, "no-such-input.cfg")
+        out = os.path.join(ARGS.work, "bad-out")
+        cmd = [ARGS.mpiexec, "--oversubscribe", "-np", "2", os.path.join(ARGS.build, "bplbm-mpi"), path,
+               "--set", "output.dir=" + out] + args
+        if name == "output dir cannot be created":
+            cmd = cmd[:5] + [path] + args
+        t0 = time.time()
+        p = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
+        wall = time.time() - t0
+        text = p.stdout + p.stderr
+        crash = any(w in text for w in ("Segmentation", "core dumped", "terminate called", "PETSC ERROR",
+                                        "MPI_ABORT", "Abort"))
+        ok = p.returncode == want and needle in text and wall < 20 and not crash
+        if not ok:
+            print(text[-1500:])
+        expect(ok, f"bad input '{name}': exit {p.returncode} (want {want}), {wall:.1f} s, "
+                   f"names '{needle}': {needle in text}, crash text: {crash}")
+
+
+def main():
+    global ARGS
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("check")
+    ap.add_argument("--build", required=True)
+    ap.add_argument("--inputs", required=True)
+    ap.add_argument("--tools", required=True)
+    ap.add_argument("--work", required=True)
+    ap.add_argument("--mpiexec", default="mpirun")
+    ARGS = ap.parse_args()
+    os.makedirs(ARGS.work, exist_ok=True)
+    fn = globals().get("check_" + ARGS.check)
+    if fn is None:
+        print("unknown check", ARGS.check)
+        return 2
+    print(fn.__doc__.strip())
+    try:
+        fn()
+    except Exception as e:  # a failed run without summary.json, etc.
+        expect(False, f"check raised {type(e).__name__}: {e}")
+    passed = sum(RESULTS)
+    print(f"{passed} passed, {len(RESULTS) - passed} failed")
+    return 0 if passed == len(RESULTS) and RESULTS else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
