@@ -188,8 +188,6 @@ void Simulation::run() {
   }
   if (settings_.output_interval > 0 && !restarted_) write_fields();
   loop_start_ = MPI_Wtime();
-  const double io_before = timers_.names().empty() ? 0.0 : 0.0;
-  (void)io_before;
   while (step_ < settings_.end_step) {
     {
       core::ScopedStage t(timers_, stage_halo_);

@@ -24,7 +24,6 @@ std::string pick_alternative(const Config& cfg, const std::string& a, const std:
     const bool ca = from_command_line(cfg, a), cb = from_command_line(cfg, b);
     if (ca == cb) cfg.fail(a, format("'%s' and '%s' are alternatives: give only one", a.c_str(), b.c_str()));
     const std::string& replaced = ca ? b : a;
-    (void)cfg.where(replaced);
     // Reading the replaced key marks it as used: the command line deliberately overrides it.
     if (replaced == "run.steps") {
       (void)cfg.integer(replaced);
