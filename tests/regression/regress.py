@@ -88,32 +88,31 @@ def observed_orders(errors):
     return [math.log(errors[i] / errors[i + 1]) / math.log(2.0) for i in range(len(errors) - 1)]
 
 
-def check_poiseuille_bgk_order():
-    """BGK's wall slip error falls as h^2 (ny = 8, 16, 32 at fixed tau): observed order within [1.8, 2.2]."""
+def expect_second_order(label, cfg, runs, key):
+    """Runs each (name, sets) of a refinement on 2 ranks; observed orders of `key` must lie in [1.8, 2.2]."""
     errors = []
-    for ny in (8, 16, 32):
-        code, s, _, _ = run(inp("poiseuille.cfg"), f"poiseuille-bgk-{ny}",
-                            sets=["fluid.collision=bgk", f"domain.ny={ny}", f"domain.length_x={4e-3 / ny!r}",
-                                  "run.end_time=2.9296875"])
-        expect(code == 0, f"poiseuille bgk ny={ny} exits 0")
-        errors.append(s["error_linf_rel"])
+    for name, sets in runs:
+        code, s, _, _ = run(inp(cfg), name, sets=sets)
+        expect(code == 0, f"{label} {name} exits 0")
+        errors.append(s[key])
     orders = observed_orders(errors)
     print("errors", errors, "orders", orders)
     for o in orders:
-        expect(1.8 <= o <= 2.2, f"poiseuille bgk order {o:.3f} in [1.8, 2.2]")
+        expect(1.8 <= o <= 2.2, f"{label} order {o:.3f} in [1.8, 2.2]")
+
+
+def check_poiseuille_bgk_order():
+    """BGK's wall slip error falls as h^2 (ny = 8, 16, 32 at fixed tau): observed order within [1.8, 2.2]."""
+    expect_second_order("poiseuille bgk", "poiseuille.cfg",
+                        [(f"poiseuille-bgk-{ny}", ["fluid.collision=bgk", f"domain.ny={ny}",
+                                                   f"domain.length_x={4e-3 / ny!r}", "run.end_time=2.9296875"])
+                         for ny in (8, 16, 32)], "error_linf_rel")
 
 
 def check_taylor_green_order():
     """Taylor-Green vortex, diffusive scaling, 32/64/128 cells on 2 ranks: observed order in [1.8, 2.2]."""
-    errors = []
-    for n in (32, 64, 128):
-        code, s, _, _ = run(inp("taylor-green.cfg"), f"tg-{n}", sets=[f"domain.nx={n}", f"domain.ny={n}"])
-        expect(code == 0, f"taylor-green n={n} exits 0")
-        errors.append(s["error_l2_rel"])
-    orders = observed_orders(errors)
-    print("errors", errors, "orders", orders)
-    for o in orders:
-        expect(1.8 <= o <= 2.2, f"taylor-green order {o:.3f} in [1.8, 2.2]")
+    expect_second_order("taylor-green", "taylor-green.cfg",
+                        [(f"tg-{n}", [f"domain.nx={n}", f"domain.ny={n}"]) for n in (32, 64, 128)], "error_l2_rel")
 
 
 def check_decomposition_bitwise():
