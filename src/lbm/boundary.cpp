@@ -1,5 +1,7 @@
 #include "bplbm/lbm/boundary.hpp"
 
+#include <stdexcept>
+
 #include "bplbm/core/error.hpp"
 #include "bplbm/core/log.hpp"
 #include "bplbm/lbm/d2q9.hpp"
@@ -66,7 +68,7 @@ BoundaryConditions::BoundaryConditions(const parallel::Decomposition& dec, const
   const bool py = spec(Side::kBottom).type == SideType::kPeriodic;
   if (px != (spec(Side::kRight).type == SideType::kPeriodic) ||
       py != (spec(Side::kTop).type == SideType::kPeriodic)) {
-    throw InputError("boundary: a periodic side needs its opposite side periodic too");
+    throw std::logic_error("boundary: a periodic side needs its opposite side periodic too (checked by the scene)");
   }
   if (px != dec.periodic_x() || py != dec.periodic_y()) {
     throw core::Error(core::ExitCode::kOther, "boundary: decomposition periodicity differs from the boundary sides");

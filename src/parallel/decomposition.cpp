@@ -26,8 +26,11 @@ Decomposition::Decomposition(MPI_Comm comm, std::int64_t nx, std::int64_t ny, bo
   if (nx < 2 || ny < 2) throw core::InputError("domain.nx and domain.ny must be at least 2 cells");
 
   // PETSc's own check for too many ranks per axis aborts with a long message; give the user ours first.
-  // On a one-rank communicator the grid is 1 x 1 whatever the options say (serial reference runs in tests).
-  const bool use_options = size_ > 1;
+  // The -da_processors_* options describe the run on PETSC_COMM_WORLD; a decomposition of another
+  // communicator (e.g. a one-rank reference run inside a test) takes PETSc's default grid.
+  int compare = MPI_UNEQUAL;
+  MPI_Comm_compare(comm, PETSC_COMM_WORLD, &compare);
+  const bool use_options = compare == MPI_IDENT || compare == MPI_CONGRUENT;
   PetscInt opt_px = PETSC_DECIDE, opt_py = PETSC_DECIDE;
   PetscBool set_x = PETSC_FALSE, set_y = PETSC_FALSE;
   if (use_options) {

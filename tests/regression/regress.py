@@ -180,7 +180,8 @@ def check_stability_guard():
 
 
 BAD_CASES = [
-    # (name, file content or None for a missing file, extra args, expected exit code, expected text)
+    # (name, file content (None: the good input, MISSING: no file), extra args, expected exit code, expected text).
+    # Later --set values win, so a bad output.dir here replaces the harmless one run_bad() passes first.
     ("unknown key", "[domain]\nnx = 8\nny = 8\nlength_x = 1.0\nlength_y = 1.0\nnz = 3\n", [], 2, "nz"),
     ("misspelt key", None, ["--set", "domain.nxx=16"], 2, "did you mean"),
     ("duplicate key", "[domain]\nnx = 8\nnx = 9\n", [], 2, "duplicate"),
@@ -195,7 +196,7 @@ BAD_CASES = [
     ("broken syntax", "[domain\nnx = 8\n", [], 2, ":1"),
     ("empty file", "", [], 2, "empty"),
     ("binary file", b"\x7fELF\x00\x01\x02\x03" * 64, [], 2, "binary"),
-    ("missing file", None, ["MISSING"], 4, "does not exist"),
+    ("missing file", "MISSING", [], 4, "does not exist"),
     ("malformed --set", None, ["--set", "domain.nx"], 2, "--set"),
     ("--set without value", None, ["--set"], 2, "--set"),
     ("unknown option", None, ["--frobnicate"], 2, "unknown option"),
@@ -206,23 +207,16 @@ BAD_CASES = [
 
 def check_bad_input():
     """Bad input: exit 2 (4 for I/O), a message that names the problem, under 20 s, no crash text."""
-    good = inp("taylor-green.cfg")
-    for name, content, extra, want, needle in BAD_CASES:
-        path = good
-        if content is not None:
+    for name, content, args, want, needle in BAD_CASES:
+        path = inp("taylor-green.cfg")
+        if content == "MISSING":
+            path = os.path.join(ARGS.work, "no-such-input.cfg")
+        elif content is not None:
             path = os.path.join(ARGS.work, "bad-input.cfg")
-            os.makedirs(ARGS.work, exist_ok=True)
             with open(path, "wb") as f:
                 f.write(content.encode() if isinstance(content, str) else content)
-        args = list(extra)
-        if "MISSING" in args:
-            args.remove("MISSING")
-            path = os.path.join(ARGS.work, "no-such-input.cfg")
-        out = os.path.join(ARGS.work, "bad-out")
         cmd = [ARGS.mpiexec, "--oversubscribe", "-np", "2", os.path.join(ARGS.build, "bplbm-mpi"), path,
-               "--set", "output.dir=" + out] + args
-        if name == "output dir cannot be created":
-            cmd = cmd[:5] + [path] + args
+               "--set", "output.dir=" + os.path.join(ARGS.work, "bad-out")] + list(args)
         t0 = time.time()
         p = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
         wall = time.time() - t0
