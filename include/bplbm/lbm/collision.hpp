@@ -3,6 +3,8 @@
 // Populations are stored shifted by their weights, f~_k = f_k - w_k (so rho = 1 + sum f~): the sums then add
 // small numbers, which keeps mass conserved to round-off over long runs. The body force (fx, fy) is in
 // lattice units (force per cell volume), and the velocity used in the equilibrium is u = (sum f e + F/2) / rho.
+// T is double or a GCC vector of doubles (one lane per cell, see stream_collide.hpp); the same operations run
+// in the same order either way, so a cell's result does not depend on which path computed it.
 #pragma once
 
 #include "bplbm/lbm/d2q9.hpp"
@@ -13,27 +15,28 @@ namespace bplbm::lbm {
 struct Bgk {
   double omega;
 
-  template <bool kForced>
-  inline void collide(double* f, double fx, double fy) const {
+  template <bool kForced, class T>
+  inline void collide(T* f, double fx, double fy) const {
     using namespace d2q9;
-    const double drho = f[0] + f[1] + f[2] + f[3] + f[4] + f[5] + f[6] + f[7] + f[8];
-    const double rho = 1.0 + drho;
-    const double inv_rho = 1.0 / rho;
-    double ux = (f[1] - f[3] + f[5] - f[6] - f[7] + f[8]) * inv_rho;
-    double uy = (f[2] - f[4] + f[5] + f[6] - f[7] - f[8]) * inv_rho;
+    const T drho = f[0] + f[1] + f[2] + f[3] + f[4] + f[5] + f[6] + f[7] + f[8];
+    const T rho = 1.0 + drho;
+    const T inv_rho = 1.0 / rho;
+    T ux = (f[1] - f[3] + f[5] - f[6] - f[7] + f[8]) * inv_rho;
+    T uy = (f[2] - f[4] + f[5] + f[6] - f[7] - f[8]) * inv_rho;
     if constexpr (kForced) {
       ux += 0.5 * fx * inv_rho;
       uy += 0.5 * fy * inv_rho;
     }
-    const double usq = 1.5 * (ux * ux + uy * uy);
+    const T usq = 1.5 * (ux * ux + uy * uy);
     const double force_scale = 1.0 - 0.5 * omega;
-    const double uf = ux * fx + uy * fy;
+    const T uf = ux * fx + uy * fy;
     // Written out per direction so that the compiler vectorises across cells.
-    auto relax = [&](double& fk, double w, double eu, double ef) {
+    auto relax = [&](T& fk, double w, T eu, double ef) {
       fk += omega * (w * (drho + rho * (3.0 * eu + 4.5 * eu * eu - usq)) - fk);
       if constexpr (kForced) fk += force_scale * w * (3.0 * (ef - uf) + 9.0 * eu * ef);
     };
-    relax(f[0], kW0, 0.0, 0.0);
+    f[0] += omega * (kW0 * (drho - rho * usq) - f[0]);
+    if constexpr (kForced) f[0] += force_scale * kW0 * (-3.0 * uf);
     relax(f[1], kW1, ux, fx);
     relax(f[2], kW1, uy, fy);
     relax(f[3], kW1, -ux, -fx);
@@ -57,31 +60,31 @@ struct Trt {
     return Trt{1.0 / tau, 1.0 / tau_minus};
   }
 
-  template <bool kForced>
-  inline void collide(double* f, double fx, double fy) const {
+  template <bool kForced, class T>
+  inline void collide(T* f, double fx, double fy) const {
     using namespace d2q9;
-    const double drho = f[0] + f[1] + f[2] + f[3] + f[4] + f[5] + f[6] + f[7] + f[8];
-    const double rho = 1.0 + drho;
-    const double inv_rho = 1.0 / rho;
-    double ux = (f[1] - f[3] + f[5] - f[6] - f[7] + f[8]) * inv_rho;
-    double uy = (f[2] - f[4] + f[5] + f[6] - f[7] - f[8]) * inv_rho;
+    const T drho = f[0] + f[1] + f[2] + f[3] + f[4] + f[5] + f[6] + f[7] + f[8];
+    const T rho = 1.0 + drho;
+    const T inv_rho = 1.0 / rho;
+    T ux = (f[1] - f[3] + f[5] - f[6] - f[7] + f[8]) * inv_rho;
+    T uy = (f[2] - f[4] + f[5] + f[6] - f[7] - f[8]) * inv_rho;
     if constexpr (kForced) {
       ux += 0.5 * fx * inv_rho;
       uy += 0.5 * fy * inv_rho;
     }
-    const double usq = 1.5 * (ux * ux + uy * uy);
+    const T usq = 1.5 * (ux * ux + uy * uy);
     const double sp = 1.0 - 0.5 * omega_plus, sm = 1.0 - 0.5 * omega_minus;
-    const double uf = ux * fx + uy * fy;
+    const T uf = ux * fx + uy * fy;
     // Rest population: purely symmetric.
     f[0] += omega_plus * (kW0 * (drho - rho * usq) - f[0]);
     if constexpr (kForced) f[0] += sp * kW0 * (-3.0 * uf);
     // Pairs (k, opposite k), written out so that the compiler vectorises across cells.
-    auto pair = [&](double& fk, double& fo, double w, double eu, double ef) {
-      const double eq_plus = w * (drho + rho * (4.5 * eu * eu - usq));
-      const double eq_minus = w * rho * 3.0 * eu;
-      const double f_plus = 0.5 * (fk + fo), f_minus = 0.5 * (fk - fo);
-      double d_plus = omega_plus * (eq_plus - f_plus);
-      double d_minus = omega_minus * (eq_minus - f_minus);
+    auto pair = [&](T& fk, T& fo, double w, T eu, double ef) {
+      const T eq_plus = w * (drho + rho * (4.5 * eu * eu - usq));
+      const T eq_minus = w * rho * 3.0 * eu;
+      const T f_plus = 0.5 * (fk + fo), f_minus = 0.5 * (fk - fo);
+      T d_plus = omega_plus * (eq_plus - f_plus);
+      T d_minus = omega_minus * (eq_minus - f_minus);
       if constexpr (kForced) {
         d_plus += sp * w * (9.0 * eu * ef - 3.0 * uf);
         d_minus += sm * w * 3.0 * ef;
@@ -102,51 +105,51 @@ struct Trt {
 struct Mrt {
   double s_e, s_eps, s_q, s_nu;
 
-  template <bool kForced>
-  inline void collide(double* f, double fx, double fy) const {
-    const double drho = f[0] + f[1] + f[2] + f[3] + f[4] + f[5] + f[6] + f[7] + f[8];
-    const double rho = 1.0 + drho;
-    const double axis = f[1] + f[2] + f[3] + f[4];
-    const double diag = f[5] + f[6] + f[7] + f[8];
-    const double e = -4.0 * f[0] - axis + 2.0 * diag;
-    const double eps = 4.0 * f[0] - 2.0 * axis + diag;
-    const double jx = f[1] - f[3] + f[5] - f[6] - f[7] + f[8];
-    const double jy = f[2] - f[4] + f[5] + f[6] - f[7] - f[8];
-    const double qx = -2.0 * (f[1] - f[3]) + f[5] - f[6] - f[7] + f[8];
-    const double qy = -2.0 * (f[2] - f[4]) + f[5] + f[6] - f[7] - f[8];
-    const double pxx = f[1] - f[2] + f[3] - f[4];
-    const double pxy = f[5] - f[6] + f[7] - f[8];
+  template <bool kForced, class T>
+  inline void collide(T* f, double fx, double fy) const {
+    const T drho = f[0] + f[1] + f[2] + f[3] + f[4] + f[5] + f[6] + f[7] + f[8];
+    const T rho = 1.0 + drho;
+    const T axis = f[1] + f[2] + f[3] + f[4];
+    const T diag = f[5] + f[6] + f[7] + f[8];
+    const T e = -4.0 * f[0] - axis + 2.0 * diag;
+    const T eps = 4.0 * f[0] - 2.0 * axis + diag;
+    const T jx = f[1] - f[3] + f[5] - f[6] - f[7] + f[8];
+    const T jy = f[2] - f[4] + f[5] + f[6] - f[7] - f[8];
+    const T qx = -2.0 * (f[1] - f[3]) + f[5] - f[6] - f[7] + f[8];
+    const T qy = -2.0 * (f[2] - f[4]) + f[5] + f[6] - f[7] - f[8];
+    const T pxx = f[1] - f[2] + f[3] - f[4];
+    const T pxy = f[5] - f[6] + f[7] - f[8];
 
-    const double inv_rho = 1.0 / rho;
-    double ux = jx * inv_rho, uy = jy * inv_rho;
+    const T inv_rho = 1.0 / rho;
+    T ux = jx * inv_rho, uy = jy * inv_rho;
     if constexpr (kForced) {
       ux += 0.5 * fx * inv_rho;
       uy += 0.5 * fy * inv_rho;
     }
-    const double u2 = ux * ux + uy * uy;
+    const T u2 = ux * ux + uy * uy;
     // e and eps of the shifted populations: e(f) = e(f~) - 2, eps(f) = eps(f~) + 1.
-    double de = -s_e * (e + 2.0 * drho - 3.0 * rho * u2);
-    double deps = -s_eps * (eps - drho + 3.0 * rho * u2);
-    double dqx = -s_q * (qx + rho * ux);
-    double dqy = -s_q * (qy + rho * uy);
-    double dpxx = -s_nu * (pxx - rho * (ux * ux - uy * uy));
-    double dpxy = -s_nu * (pxy - rho * ux * uy);
-    double djx = 0.0, djy = 0.0;
+    T de = -s_e * (e + 2.0 * drho - 3.0 * rho * u2);
+    T deps = -s_eps * (eps - drho + 3.0 * rho * u2);
+    T dqx = -s_q * (qx + rho * ux);
+    T dqy = -s_q * (qy + rho * uy);
+    T dpxx = -s_nu * (pxx - rho * (ux * ux - uy * uy));
+    T dpxy = -s_nu * (pxy - rho * ux * uy);
+    T djx{}, djy{};  // zero
     if constexpr (kForced) {
-      const double uf = ux * fx + uy * fy;
+      const T uf = ux * fx + uy * fy;
       de += (1.0 - 0.5 * s_e) * 6.0 * uf;
       deps += (1.0 - 0.5 * s_eps) * (-6.0 * uf);
       dqx += (1.0 - 0.5 * s_q) * (-fx);
       dqy += (1.0 - 0.5 * s_q) * (-fy);
       dpxx += (1.0 - 0.5 * s_nu) * 2.0 * (ux * fx - uy * fy);
       dpxy += (1.0 - 0.5 * s_nu) * (ux * fy + uy * fx);
-      djx = fx;
-      djy = fy;
+      djx = djx + fx;
+      djy = djy + fy;
     }
     // f += M^-1 dm, with M^-1 = M^T diag(1/9, 1/36, 1/36, 1/6, 1/12, 1/6, 1/12, 1/4, 1/4).
-    const double a = de / 36.0, b = deps / 36.0;
-    const double cx = djx / 6.0, cy = djy / 6.0, gx = dqx / 12.0, gy = dqy / 12.0;
-    const double p = dpxx / 4.0, s = dpxy / 4.0;
+    const T a = de * (1.0 / 36.0), b = deps * (1.0 / 36.0);
+    const T cx = djx * (1.0 / 6.0), cy = djy * (1.0 / 6.0), gx = dqx * (1.0 / 12.0), gy = dqy * (1.0 / 12.0);
+    const T p = dpxx * 0.25, s = dpxy * 0.25;
     f[0] += -4.0 * a + 4.0 * b;
     f[1] += -a - 2.0 * b + cx - 2.0 * gx + p;
     f[2] += -a - 2.0 * b + cy - 2.0 * gy - p;
