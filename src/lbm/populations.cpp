@@ -1,5 +1,7 @@
 #include "bplbm/lbm/populations.hpp"
 
+#include <sys/mman.h>
+
 #include <cstdlib>
 #include <new>
 
@@ -9,8 +11,15 @@ void Populations::FreeDeleter::operator()(double* p) const { std::free(p); }
 
 Populations::Populations(const LocalGrid& grid) : grid_(grid) {
   const std::size_t doubles = static_cast<std::size_t>(grid.plane) * 2 * d2q9::kQ;
-  void* raw = std::aligned_alloc(64, doubles * sizeof(double));
+  // 18 planes are streamed at once: 2 MiB pages keep their TLB misses away (Linux transparent huge pages,
+  // asked for with madvise; where they are off this is an ordinary allocation).
+  constexpr std::size_t kHugePage = std::size_t{2} << 20;
+  const std::size_t bytes = (doubles * sizeof(double) + kHugePage - 1) / kHugePage * kHugePage;
+  void* raw = std::aligned_alloc(kHugePage, bytes);
   if (raw == nullptr) throw std::bad_alloc();
+#ifdef MADV_HUGEPAGE
+  madvise(raw, bytes, MADV_HUGEPAGE);  // a hint: failure only means small pages
+#endif
   memory_.reset(static_cast<double*>(raw));
   double* base = memory_.get();
   for (std::size_t n = 0; n < doubles; ++n) base[n] = 0.0;  // first touch on this rank

@@ -13,23 +13,24 @@
 namespace bplbm::lbm {
 
 /// Local geometry of the padded planes: owned cell (i, j), 0 <= i < xm, 0 <= j < ym, sits at
-/// index(i, j) = (j + 1) * stride + (i + 1); i = -1, xm and j = -1, ym are the halo.
+/// index(i, j) = (j + 1) * stride + (i + kPad); i = -1, xm and j = -1, ym are the halo. Owned rows start on
+/// a 64-byte boundary (kPad = 8 doubles, stride a multiple of 8) so that the kernel's stores are aligned.
 struct LocalGrid {
+  static constexpr std::ptrdiff_t kPad = 8;
   std::int64_t xm = 0, ym = 0;
-  std::ptrdiff_t stride = 0;  // xm + 2
-  std::ptrdiff_t plane = 0;   // padded plane size in doubles (multiple of 8)
+  std::ptrdiff_t stride = 0;  // >= xm + kPad + 1, multiple of 8
+  std::ptrdiff_t plane = 0;   // plane size in doubles (multiple of 8)
 
   static LocalGrid make(std::int64_t xm, std::int64_t ym) {
     LocalGrid g;
     g.xm = xm;
     g.ym = ym;
-    g.stride = static_cast<std::ptrdiff_t>(xm + 2);
-    const std::ptrdiff_t cells = g.stride * static_cast<std::ptrdiff_t>(ym + 2);
-    g.plane = (cells + 7) / 8 * 8;
+    g.stride = (static_cast<std::ptrdiff_t>(xm) + kPad + 1 + 7) / 8 * 8;
+    g.plane = g.stride * static_cast<std::ptrdiff_t>(ym + 2);
     return g;
   }
   std::ptrdiff_t index(std::int64_t i, std::int64_t j) const {
-    return static_cast<std::ptrdiff_t>(j + 1) * stride + static_cast<std::ptrdiff_t>(i + 1);
+    return static_cast<std::ptrdiff_t>(j + 1) * stride + static_cast<std::ptrdiff_t>(i) + kPad;
   }
 };
 
