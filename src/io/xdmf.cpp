@@ -81,9 +81,12 @@ XdmfSeries::XdmfSeries(std::string xmf_path, std::int64_t nx, std::int64_t ny, d
 
 std::string XdmfSeries::render() const {
   const std::string dims = std::to_string(ny_) + " " + std::to_string(nx_);
-  // The spacing is isotropic, so the order of the Origin / Spacing values (x y or y x) does not matter.
-  const std::string origin = number(0.5 * h_) + " " + number(0.5 * h_);
-  const std::string spacing = number(h_) + " " + number(h_);
+  // A one-cell-thick 3DCoRectMesh ("1 ny nx", values in z y x order): ParaView's Xdmf3 reader puts a
+  // 2DCoRectMesh in the y-z plane, this lies in the x-y plane. The attributes keep their 2D shape (ny nx),
+  // the shape of the HDF5 datasets.
+  const std::string topology_dims = "1 " + dims;
+  const std::string origin = "0 " + number(0.5 * h_) + " " + number(0.5 * h_);
+  const std::string spacing = number(h_) + " " + number(h_) + " " + number(h_);
   std::ostringstream x;
   x << "<?xml version=\"1.0\" encoding=\"utf-8\"?>\n"
     << "<Xdmf xmlns:xi=\"http://www.w3.org/2001/XInclude\" Version=\"3.0\">\n"
@@ -93,12 +96,12 @@ std::string XdmfSeries::render() const {
     const Output& out = outputs_[n];
     x << "      <Grid Name=\"output_" << n << "\" GridType=\"Uniform\">\n"
       << "        <Time Value=\"" << number(out.time_s) << "\"/>\n"
-      << "        <Topology TopologyType=\"2DCoRectMesh\" Dimensions=\"" << dims << "\"/>\n"
-      << "        <Geometry GeometryType=\"ORIGIN_DXDY\">\n"
-      << "          <DataItem Name=\"Origin\" Dimensions=\"2\" NumberType=\"Float\" Precision=\"8\" "
+      << "        <Topology TopologyType=\"3DCoRectMesh\" Dimensions=\"" << topology_dims << "\"/>\n"
+      << "        <Geometry GeometryType=\"ORIGIN_DXDYDZ\">\n"
+      << "          <DataItem Name=\"Origin\" Dimensions=\"3\" NumberType=\"Float\" Precision=\"8\" "
          "Format=\"XML\">"
       << origin << "</DataItem>\n"
-      << "          <DataItem Name=\"Spacing\" Dimensions=\"2\" NumberType=\"Float\" Precision=\"8\" "
+      << "          <DataItem Name=\"Spacing\" Dimensions=\"3\" NumberType=\"Float\" Precision=\"8\" "
          "Format=\"XML\">"
       << spacing << "</DataItem>\n"
       << "        </Geometry>\n";
@@ -156,7 +159,7 @@ std::size_t XdmfSeries::load_existing(double max_time_s) {
           std::stod(xml_attribute(grid.substr(time_tag, grid.find('>', time_tag) - time_tag), "Value"));
       const std::size_t topo = grid.find("<Topology ");
       if (topo == std::string::npos ||
-          xml_attribute(grid.substr(topo, grid.find('>', topo) - topo), "Dimensions") != dims)
+          xml_attribute(grid.substr(topo, grid.find('>', topo) - topo), "Dimensions") != "1 " + dims)
         throw std::runtime_error("the lattice is not " + dims);
       std::size_t a = 0;
       while ((a = grid.find("<Attribute ", a)) != std::string::npos) {

@@ -39,8 +39,9 @@ Decomposition::Decomposition(MPI_Comm comm, std::int64_t nx, std::int64_t ny, bo
   }
   if ((set_x && (opt_px < 1 || size_ % opt_px != 0)) || (set_y && (opt_py < 1 || size_ % opt_py != 0)) ||
       (set_x && set_y && opt_px * opt_py != size_)) {
-    throw core::InputError(core::format("-da_processors_x/-da_processors_y (%d x %d) do not multiply to %d ranks",
-                                        static_cast<int>(opt_px), static_cast<int>(opt_py), size_));
+    auto count = [](PetscBool set, PetscInt n) { return set ? std::to_string(n) : std::string("any"); };
+    throw core::InputError("process grid -da_processors_x " + count(set_x, opt_px) + " x -da_processors_y " +
+                           count(set_y, opt_py) + " does not fit " + std::to_string(size_) + " rank(s)");
   }
   if ((set_x && opt_px > nx) || (set_y && opt_py > ny) || static_cast<std::int64_t>(size_) > nx * ny) {
     throw core::InputError(core::format("the %lld x %lld lattice is too small for %d ranks",

@@ -612,9 +612,9 @@ TEST(Xdmf, IndexRefersToExistingDatasets) {
   EXPECT_NE(xml.find("Version=\"3.0\""), std::string::npos);
   EXPECT_NE(xml.find("CollectionType=\"Temporal\""), std::string::npos);
   EXPECT_NE(xml.find("<Time Value=\"0.0015\"/>"), std::string::npos);
-  EXPECT_NE(xml.find("TopologyType=\"2DCoRectMesh\" Dimensions=\"23 37\""), std::string::npos);
-  EXPECT_NE(xml.find("Format=\"XML\">0.125 0.125</DataItem>"), std::string::npos);
-  EXPECT_NE(xml.find("Format=\"XML\">0.25 0.25</DataItem>"), std::string::npos);
+  EXPECT_NE(xml.find("TopologyType=\"3DCoRectMesh\" Dimensions=\"1 23 37\""), std::string::npos);
+  EXPECT_NE(xml.find("Format=\"XML\">0 0.125 0.125</DataItem>"), std::string::npos);
+  EXPECT_NE(xml.find("Format=\"XML\">0.25 0.25 0.25</DataItem>"), std::string::npos);
   EXPECT_NE(xml.find("NumberType=\"Int\" Precision=\"4\""), std::string::npos);
   const std::vector<HdfItem> items = hdf_items(xml);
   ASSERT_EQ(items.size(), 6u);

@@ -170,6 +170,21 @@ def check_xdmf():
     expect(p.returncode == 0, "tools/check-xdmf passes")
 
 
+def check_paraview():
+    """ParaView (pvbatch, if installed) opens the XDMF index: all outputs and arrays, grid in the x-y plane."""
+    pvbatch = shutil.which("pvbatch") or shutil.which("pvbatch3.11")
+    if pvbatch is None:
+        print("pvbatch not found: skipped (apt-get install paraview python3-paraview)")
+        sys.exit(77)
+    code, _, _, _ = run(inp("channel.cfg"), "paraview", sets=["run.steps=2000", "output.interval=500"])
+    expect(code == 0, "channel with outputs exits 0")
+    p = subprocess.run([pvbatch, os.path.join(os.path.dirname(__file__), "paraview_open.py"),
+                        os.path.join(ARGS.work, "paraview", "fields.xmf")], capture_output=True, text=True,
+                       timeout=300)
+    print(p.stdout[-3000:])
+    expect(p.returncode == 0, "ParaView's Xdmf3 reader reads every output")
+
+
 def check_stability_guard():
     """The stability guard stops with exit 3, names step and cell, and writes status 'unstable'."""
     code, s, text, _ = run(inp("taylor-green.cfg"), "unstable", sets=["run.max_lattice_velocity=1e-4"],

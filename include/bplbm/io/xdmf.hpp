@@ -17,9 +17,10 @@ struct XdmfField {
   bool int32 = false;
 };
 
-/// XDMF temporal collection of field files (rank 0 only; not collective). Cells are written as a 2DCoRectMesh
-/// whose nodes are the cell centres (Origin h/2, h/2; Spacing h, h; dimensions "ny nx"), every field
-/// Center="Node".
+/// XDMF temporal collection of field files (rank 0 only; not collective). Cells are written as a
+/// one-node-thick 3DCoRectMesh (dimensions "1 ny nx") whose nodes are the cell centres (Origin 0, h/2, h/2;
+/// Spacing h, h, h), so that ParaView shows it in the x-y plane; every field is Center="Node" with its 2D
+/// dataset shape "ny nx" (vectors "ny nx 3").
 class XdmfSeries {
  public:
   XdmfSeries(std::string xmf_path, std::int64_t nx, std::int64_t ny, double h_m);
