@@ -15,6 +15,7 @@
 #include "bplbm/core/config.hpp"
 #include "bplbm/core/error.hpp"
 #include "bplbm/core/log.hpp"
+#include "bplbm/io/checkpoint.hpp"
 #include "bplbm/run/simulation.hpp"
 #include "bplbm/scenes/scene.hpp"
 #include "bplbm/scenes/schema.hpp"
@@ -186,7 +187,11 @@ int run_program(const CommandLine& cl) {
 
   simulation = std::make_unique<run::Simulation>(*scene.fluid, scene.units, scene.settings, scene.analysis);
   try {
-    if (!cl.restart.empty()) simulation->restart_from(cl.restart);
+    if (!cl.restart.empty()) {
+      const io::CheckpointHeader header = io::read_checkpoint_header(MPI_COMM_WORLD, cl.restart);
+      scenes::check_restart_compatible(cfg, header.config_text, cl.restart);
+      simulation->restart_from(cl.restart, header);
+    }
     simulation->run();
   } catch (const core::UnstableError&) {
     throw;  // summary already written

@@ -947,6 +947,11 @@ std::string Config::resolved() const {
   return out;
 }
 
+std::string Config::value_text(std::string_view key) const {
+  const auto it = entries_.find(key);
+  return it == entries_.end() ? std::string() : to_toml(it->second.value);
+}
+
 const std::string& Config::filename() const { return filename_; }
 
 }  // namespace bplbm::core

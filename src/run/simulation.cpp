@@ -39,8 +39,7 @@ Simulation::Simulation(lbm::Fluid& fluid, const core::Units& units, RunSettings 
   last_max_speed_ = c.max_speed;
 }
 
-void Simulation::restart_from(const std::string& path) {
-  const io::CheckpointHeader header = io::read_checkpoint_header(fluid_.decomposition().comm(), path);
+void Simulation::restart_from(const std::string& path, const io::CheckpointHeader& header) {
   if (header.nx != fluid_.decomposition().nx() || header.ny != fluid_.decomposition().ny()) {
     throw core::InputError(core::format("%s: checkpoint lattice is %lld x %lld but the input asks for %lld x %lld",
                                         path.c_str(), static_cast<long long>(header.nx),

@@ -6,6 +6,7 @@
 
 #include "bplbm/core/error.hpp"
 #include "bplbm/core/log.hpp"
+#include "bplbm/scenes/schema.hpp"
 
 namespace bplbm::scenes {
 namespace {
@@ -404,6 +405,26 @@ Scene build_scene(const Config& cfg, MPI_Comm comm) {
   }
 
   return scene;
+}
+
+void check_restart_compatible(const Config& cfg, const std::string& saved_config, const std::string& path) {
+  const Config saved = Config::parse(saved_config, path + " (stored configuration)", input_schema(), {});
+  std::string differences;
+  for (const core::KeySpec& key : input_schema().keys()) {
+    const std::string& n = key.name;
+    const bool physics = n.rfind("domain.", 0) == 0 || n.rfind("fluid.", 0) == 0 || n.rfind("time.", 0) == 0 ||
+                         n.rfind("boundary.", 0) == 0;
+    if (!physics) continue;
+    const std::string was = saved.value_text(n), now = cfg.value_text(n);
+    if (was == now) continue;
+    differences += format("\n  %s: key '%s' is %s in the checkpoint but %s here", path.c_str(), n.c_str(),
+                          was.empty() ? "not set" : was.c_str(), now.empty() ? "not set" : now.c_str());
+  }
+  if (!differences.empty()) {
+    throw core::InputError("--restart: the checkpoint was written with other physics; a restart must keep "
+                           "[domain], [fluid], [time] and [boundary.*] as they were:" +
+                           differences);
+  }
 }
 
 }  // namespace bplbm::scenes

@@ -131,7 +131,8 @@ def check_decomposition_bitwise():
 
 
 def check_restart_bitwise():
-    """400 steps straight on 2 ranks == 200 steps + checkpoint on 2 ranks, restarted on 3 ranks to 400."""
+    """400 steps straight on 2 ranks == 200 steps + checkpoint on 2 ranks, restarted on 3 ranks to 400;
+    a restart with other physics is refused."""
     cfg = inp("taylor-green.cfg")
     code, _, _, _ = run(cfg, "restart-straight", ranks=2, sets=["run.steps=400"])
     expect(code == 0, "straight run exits 0")
@@ -143,6 +144,9 @@ def check_restart_bitwise():
     expect(code == 0 and s["final_step"] == 400, "restarted run on 3 ranks reaches step 400")
     expect(bitwise_equal(final_fields("restart-straight"), final_fields("restart-second")),
            "restarted fields bitwise equal to the straight run")
+    code, _, text, _ = run(cfg, "restart-other-physics", ranks=2, sets=["run.steps=400", "fluid.tau=0.7"],
+                           extra=["--restart", checkpoint], expect_code=2)
+    expect(code == 2 and "fluid.tau" in text, "a restart with other physics (fluid.tau) is refused with exit 2")
 
 
 def check_closed_box_mass():

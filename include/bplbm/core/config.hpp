@@ -128,6 +128,8 @@ class Config {
   /// [boundary.left] ...), each line `key = value  # unit, given|default`. Parsing this text again with the
   /// same schema gives the same values (used to store the configuration in checkpoints).
   std::string resolved() const;
+  /// The value of `key` (given or default) as TOML text, or "" if it has none. Does not mark the key used.
+  std::string value_text(std::string_view key) const;
   const std::string& filename() const;
 
  private:

@@ -10,6 +10,7 @@
 
 #include "bplbm/core/timer.hpp"
 #include "bplbm/core/units.hpp"
+#include "bplbm/io/checkpoint.hpp"
 #include "bplbm/io/series.hpp"
 #include "bplbm/io/summary.hpp"
 #include "bplbm/io/xdmf.hpp"
@@ -38,9 +39,9 @@ class Simulation {
  public:
   Simulation(lbm::Fluid& fluid, const core::Units& units, RunSettings settings, Analysis analysis);
 
-  /// Collective. Continues from a checkpoint written on any rank count; throws core::IoError or
-  /// core::InputError (lattice size differs).
-  void restart_from(const std::string& checkpoint_path);
+  /// Collective. Continues from a checkpoint written on any rank count, whose header the caller has read
+  /// (io::read_checkpoint_header) and checked; throws core::IoError or core::InputError (lattice size differs).
+  void restart_from(const std::string& checkpoint_path, const io::CheckpointHeader& header);
   /// Collective. Runs to settings.end_step. Throws core::UnstableError (after writing the last state and
   /// summary.json) when the stability guard fires.
   void run();

@@ -30,4 +30,11 @@ struct Scene {
 /// inconsistent values), checks that no given key is left unused, and sets up the fluid's initial state.
 Scene build_scene(const core::Config& config, MPI_Comm comm);
 
+/// Checks that a checkpoint (its stored configuration `saved_config`) continues the same physics as
+/// `config`: every key of [domain], [fluid], [time] and [boundary.*] must have the same value (run, output,
+/// initial and analysis keys may differ). Throws core::InputError listing each difference. Not collective
+/// (every rank sees the same texts).
+void check_restart_compatible(const core::Config& config, const std::string& saved_config,
+                              const std::string& checkpoint_path);
+
 }  // namespace bplbm::scenes
