@@ -1,6 +1,7 @@
 add_subdirectory(core)
 add_subdirectory(parallel)
 add_subdirectory(lbm)
+add_subdirectory(coupling)
 add_subdirectory(io)
 add_subdirectory(run)
 add_subdirectory(scenes)

@@ -5,8 +5,8 @@ set(BPLBM_MPI_ENV "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMP
 set(BPLBM_MPIEXEC ${MPIEXEC_EXECUTABLE} --oversubscribe)
 
 # Serial unit tests.
-add_executable(unit_tests unit/test_config.cpp unit/test_collision.cpp)
-target_link_libraries(unit_tests PRIVATE bplbm_lbm bplbm_core GTest::gtest_main)
+add_executable(unit_tests unit/test_config.cpp unit/test_collision.cpp unit/test_solid_fraction.cpp)
+target_link_libraries(unit_tests PRIVATE bplbm_coupling bplbm_lbm bplbm_core GTest::gtest_main)
 add_test(NAME unit COMMAND unit_tests)
 
 # MPI tests, run at several rank counts.

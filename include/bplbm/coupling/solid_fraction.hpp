@@ -1,0 +1,43 @@
+// Solid fraction of lattice cells covered by a disc (SPEC §4): the exact area of cell ∩ disc, from the
+// closed-form integral of the disc's chord length over x. Used by the partially saturated cells coupling
+// (Noble & Torczynski 1998). Kernel header: no MPI, no allocation.
+#pragma once
+
+#include <cstdint>
+
+namespace bplbm::coupling {
+
+/// A disc in lattice units (cell (i, j) spans [i, i + 1] x [j, j + 1]).
+struct Disc {
+  double x, y;  // centre
+  double r;     // radius (for the fluid: the hydraulic radius)
+};
+
+/// Exact area of the rectangle [x0, x1] x [y0, y1] inside the disc (0 for an empty rectangle).
+double rectangle_disc_area(double x0, double x1, double y0, double y1, const Disc& disc);
+
+/// Solid fraction of cell (i, j): area of the unit cell inside the disc, in [0, 1].
+inline double cell_solid_fraction(std::int64_t i, std::int64_t j, const Disc& disc) {
+  const double x = static_cast<double>(i), y = static_cast<double>(j);
+  return rectangle_disc_area(x, x + 1.0, y, y + 1.0, disc);
+}
+
+/// Cells whose solid fraction can be non-zero: [i0, i1) x [j0, j1), the disc's bounding box in cells.
+struct CellRange {
+  std::int64_t i0, i1, j0, j1;
+};
+CellRange covered_cells(const Disc& disc);
+
+/// Calls f(i, j, epsilon) for every cell of the bounding box with epsilon > 0.
+template <class F>
+void for_each_covered_cell(const Disc& disc, F&& f) {
+  const CellRange range = covered_cells(disc);
+  for (std::int64_t j = range.j0; j < range.j1; ++j) {
+    for (std::int64_t i = range.i0; i < range.i1; ++i) {
+      const double epsilon = cell_solid_fraction(i, j, disc);
+      if (epsilon > 0.0) f(i, j, epsilon);
+    }
+  }
+}
+
+}  // namespace bplbm::coupling
