@@ -185,6 +185,19 @@ Scene build_scene(const Config& cfg, MPI_Comm comm) {
              "bottom and top must both be periodic or neither");
   }
 
+  // Zou–He nodes reconstruct from the raw populations and would ignore the half-force velocity shift of Guo
+  // forcing: refuse the combination rather than give an inconsistent boundary.
+  if (ax != 0.0 || ay != 0.0) {
+    for (int s = 0; s < 4; ++s) {
+      const lbm::SideType t = sides[s].type;
+      if (t == lbm::SideType::kPressure || t == lbm::SideType::kVelocity || t == lbm::SideType::kParabolic) {
+        cfg.fail(ax != 0.0 ? "fluid.acceleration_x" : "fluid.acceleration_y",
+                 format("a body force together with a %s boundary (boundary.%s) is not supported yet",
+                        lbm::side_type_name(t), lbm::side_name(static_cast<lbm::Side>(s))));
+      }
+    }
+  }
+
   // Run settings.
   run::RunSettings& rs = scene.settings;
   if (pick_alternative(cfg, "run.steps", "run.end_time") == "run.steps") {

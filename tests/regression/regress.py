@@ -221,6 +221,9 @@ BAD_CASES = [
     ("unknown option", None, ["--frobnicate"], 2, "unknown option"),
     ("output dir cannot be created", None, ["--set", "output.dir=/proc/bplbm/out"], 4, "output.dir"),
     ("bad process grid", None, ["-da_processors_x", "3"], 2, "da_processors"),
+    ("force with Zou-He", None, ["--set", "boundary.left.type=pressure", "--set", "boundary.left.pressure=0",
+                                 "--set", "boundary.right.type=pressure", "--set", "boundary.right.pressure=0",
+                                 "--set", "fluid.acceleration_x=1"], 2, "not supported"),
 ]
 
 
