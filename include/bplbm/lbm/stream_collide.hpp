@@ -6,6 +6,7 @@
 // it is written: real traffic is the counted 144 B, not 216 B, and the ratio to STREAM can exceed 1.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #if defined(__AVX512F__)
 #include <immintrin.h>
@@ -16,9 +17,17 @@
 
 namespace bplbm::lbm {
 
+/// Plane offsets of the pull: population k of cell c comes from c + offset[k] = c - e_k.
+inline std::array<std::ptrdiff_t, d2q9::kQ> pull_offsets(std::ptrdiff_t stride) {
+  std::array<std::ptrdiff_t, d2q9::kQ> offset;
+  for (int k = 0; k < d2q9::kQ; ++k) offset[k] = -d2q9::kEx[k] - d2q9::kEy[k] * stride;
+  return offset;
+}
+
 /// Gathers the populations streaming into cell `c` from the post-collision state `src` (pull).
 inline void pull(const ConstPlanes& src, std::ptrdiff_t c, std::ptrdiff_t stride, double* f) {
-  for (int k = 0; k < d2q9::kQ; ++k) f[k] = src[k][c - d2q9::kEx[k] - d2q9::kEy[k] * stride];
+  const auto offset = pull_offsets(stride);
+  for (int k = 0; k < d2q9::kQ; ++k) f[k] = src[k][c + offset[k]];
 }
 
 /// Eight doubles as one GCC vector: the kernel computes eight cells per operation (AVX-512 with
@@ -50,9 +59,7 @@ inline void stream8(double* p, const Vec8& v) {
 template <class Op, bool kForced>
 void stream_collide_rows(const ConstPlanes& src, const Planes& dst, const LocalGrid& g, std::int64_t j0,
                          std::int64_t j1, const Op& op, double fx, double fy) {
-  const std::ptrdiff_t s = g.stride;
-  // Source offsets of the pull: population k of cell c comes from c - e_k.
-  const std::ptrdiff_t offset[9] = {0, -1, -s, 1, s, -1 - s, 1 - s, 1 + s, -1 + s};
+  const auto offset = pull_offsets(g.stride);
   for (std::int64_t j = j0; j < j1; ++j) {
     const std::ptrdiff_t row = g.index(0, j), end = row + g.xm;
     std::ptrdiff_t c = row;
