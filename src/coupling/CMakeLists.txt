@@ -1,4 +1,4 @@
-# bplbm_coupling: the fluid-particle bridge (SPEC §4). So far the solid-fraction geometry.
-add_library(bplbm_coupling STATIC solid_fraction.cpp)
-target_include_directories(bplbm_coupling PUBLIC ${PROJECT_SOURCE_DIR}/include)
-target_compile_features(bplbm_coupling PUBLIC cxx_std_20)
+# bplbm_coupling: the only bridge between the fluid and the solids (SPEC §4): solid fraction geometry,
+# coverage of the lattice and momentum exchange.
+add_library(bplbm_coupling STATIC solid_fraction.cpp coverage.cpp)
+target_link_libraries(bplbm_coupling PUBLIC bplbm_lbm bplbm_parallel MPI::MPI_CXX)

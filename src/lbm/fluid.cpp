@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 #include "bplbm/lbm/stream_collide.hpp"
 
@@ -85,16 +86,48 @@ void Fluid::stream_collide() {
             for (int k = 0; k < d2q9::kQ; ++k) dst[k][node.cell] = f[k];
           }
         };
+        // Covered cells: the fluid collision of the bulk, blended with the solid collision.
+        auto solid_pass = [&](auto forced_tag) {
+          constexpr bool kForced = decltype(forced_tag)::value;
+          for (SolidCell& cell : solid_cells_) {
+            double f[d2q9::kQ], fluid[d2q9::kQ];
+            pull(src, cell.cell, g.stride, f);
+            double drho = 0.0, jx = 0.0, jy = 0.0;
+            for (int k = 0; k < d2q9::kQ; ++k) {
+              fluid[k] = f[k];
+              drho += f[k];
+              jx += d2q9::kEx[k] * f[k];
+              jy += d2q9::kEy[k] * f[k];
+            }
+            const double rho = 1.0 + drho;
+            const double ux = (jx + (kForced ? 0.5 * fx : 0.0)) / rho, uy = (jy + (kForced ? 0.5 * fy : 0.0)) / rho;
+            op.template collide<kForced>(fluid, fx, fy);
+            partially_saturated_collide(f, fluid, rho, ux, uy, cell);
+            for (int k = 0; k < d2q9::kQ; ++k) dst[k][cell.cell] = f[k];
+          }
+        };
         if (forced_) {
           stream_collide_rows<Op, true>(src, dst, g, 0, g.ym, op, fx, fy);
           node_pass(std::true_type{});
+          solid_pass(std::true_type{});
         } else {
           stream_collide_rows<Op, false>(src, dst, g, 0, g.ym, op, fx, fy);
           node_pass(std::false_type{});
+          solid_pass(std::false_type{});
         }
       },
       params_.collision);
   populations_.swap();
+}
+
+void Fluid::set_solid_cells(std::vector<SolidCell> cells) {
+  const LocalGrid& g = grid();
+  for (const SolidCell& cell : cells) {
+    const std::int64_t j = cell.cell / g.stride - 1, i = cell.cell % g.stride - LocalGrid::kPad;
+    const std::int32_t type = boundaries_.cell_type(i, j);
+    if (type == 2 || type == 3) throw std::invalid_argument("Fluid: a cell covered by a solid is a Zou-He node");
+  }
+  solid_cells_ = std::move(cells);
 }
 
 Moments Fluid::moments(std::int64_t i, std::int64_t j) const {

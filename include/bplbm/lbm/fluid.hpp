@@ -7,11 +7,13 @@
 #include <memory>
 #include <string>
 #include <variant>
+#include <vector>
 
 #include "bplbm/lbm/boundary.hpp"
 #include "bplbm/lbm/collision.hpp"
 #include "bplbm/lbm/halo.hpp"
 #include "bplbm/lbm/populations.hpp"
+#include "bplbm/lbm/solid_cells.hpp"
 #include "bplbm/parallel/decomposition.hpp"
 
 namespace bplbm::lbm {
@@ -50,8 +52,15 @@ class Fluid {
 
   void exchange_halo() { halo_.exchange(populations_.current()); }
   void fill_boundaries() { boundaries_.fill(populations_.current()); }
-  /// Bulk stream-collide over the owned box, then the Zou–He nodes, then swaps the buffers.
+  /// Bulk stream-collide over the owned box, then the Zou–He nodes, then the cells covered by solids
+  /// (partially saturated cells), then swaps the buffers.
   void stream_collide();
+
+  /// Replaces the list of owned cells covered by solids (weights, solid velocities). A cell may not be a
+  /// Zou–He node as well (std::invalid_argument). After each stream_collide() every slot holds the momentum
+  /// it received in that step.
+  void set_solid_cells(std::vector<SolidCell> cells);
+  const std::vector<SolidCell>& solid_cells() const { return solid_cells_; }
 
   /// Moments of owned cell (i, j) (local indices) of the current state.
   Moments moments(std::int64_t i, std::int64_t j) const;
@@ -73,6 +82,7 @@ class Fluid {
   Populations populations_;
   PopulationHalo halo_;
   BoundaryConditions boundaries_;
+  std::vector<SolidCell> solid_cells_;
   bool forced_ = false;
 };
 

@@ -1,0 +1,117 @@
+// Fluid-solid momentum exchange through partially saturated cells (SPEC §4), on any rank count: a fixed
+// disc straddling subdomain edges feels drag along the flow, the fluid loses exactly the momentum the disc
+// gains, B = 0 leaves the fluid untouched, and fields and forces do not depend on the decomposition.
+#include <gtest/gtest.h>
+#include <mpi.h>
+
+#include <cmath>
+#include <vector>
+
+#include "bplbm/coupling/coverage.hpp"
+#include "bplbm/lbm/fluid.hpp"
+#include "bplbm/parallel/decomposition.hpp"
+
+namespace {
+
+using namespace bplbm;
+
+constexpr std::int64_t kNx = 40, kNy = 30;
+constexpr double kTau = 0.7;
+
+struct Result {
+  std::vector<double> fields;                   // rho, ux, uy of every global cell
+  std::vector<coupling::SolidForce> forces;     // of the last step
+  double momentum_before = 0.0, momentum_after = 0.0;  // x momentum of the fluid around the last step
+};
+
+double fluid_momentum_x(const lbm::Fluid& fluid, MPI_Comm comm) {
+  const auto& b = fluid.decomposition().box();
+  double p = 0.0;
+  for (std::int64_t j = 0; j < b.ym; ++j) {
+    for (std::int64_t i = 0; i < b.xm; ++i) {
+      const lbm::Moments m = fluid.moments(i, j);
+      p += m.rho * m.ux;
+    }
+  }
+  double total = 0.0;
+  MPI_Allreduce(&p, &total, 1, MPI_DOUBLE, MPI_SUM, comm);
+  return total;
+}
+
+Result run(MPI_Comm comm, int steps, coupling::Weighting weighting, bool with_solids, bool zero_weights = false) {
+  parallel::Decomposition dec(comm, kNx, kNy, true, true);
+  lbm::SideSpecs sides;
+  for (auto& s : sides) s.type = lbm::SideType::kPeriodic;
+  lbm::FluidParams params;
+  params.collision = lbm::Trt::from_tau(kTau, 0.1875);
+  lbm::Fluid fluid(dec, params, sides);
+  fluid.initialise([](std::int64_t, std::int64_t) { return lbm::Moments{1.0, 0.02, 0.0}; }, nullptr);
+  // A fixed disc at the centre (over the subdomain edges of most grids) and a slowly spinning one.
+  std::vector<coupling::SolidDisc> discs = {{{20.3, 15.1, 6.4}, 0.0, 0.0, 0.0}, {{7.0, 7.5, 3.2}, 0.0, 0.0, 0.002}};
+  if (with_solids) {
+    auto cells = coupling::cover(discs, dec.box(), fluid.grid(), weighting, kTau);
+    if (zero_weights) {
+      for (auto& c : cells)
+        for (int s = 0; s < c.slots; ++s) c.slot[s].weight = 0.0;
+    }
+    fluid.set_solid_cells(std::move(cells));
+  }
+  Result r;
+  for (int s = 0; s < steps; ++s) {
+    if (s == steps - 1) r.momentum_before = fluid_momentum_x(fluid, comm);
+    fluid.exchange_halo();
+    fluid.fill_boundaries();
+    fluid.stream_collide();
+  }
+  r.momentum_after = fluid_momentum_x(fluid, comm);
+  r.forces = coupling::solid_forces(fluid.solid_cells(), discs, dec.box(), fluid.grid(), comm);
+  const auto& b = dec.box();
+  std::vector<double> local(static_cast<std::size_t>(3 * kNx * kNy), 0.0);
+  for (std::int64_t j = 0; j < b.ym; ++j) {
+    for (std::int64_t i = 0; i < b.xm; ++i) {
+      const lbm::Moments m = fluid.moments(i, j);
+      const std::size_t g = static_cast<std::size_t>(3 * ((b.ys + j) * kNx + b.xs + i));
+      local[g] = m.rho;
+      local[g + 1] = m.ux;
+      local[g + 2] = m.uy;
+    }
+  }
+  r.fields.resize(local.size());
+  MPI_Allreduce(local.data(), r.fields.data(), static_cast<int>(local.size()), MPI_DOUBLE, MPI_SUM, comm);
+  return r;
+}
+
+TEST(Coupling, FixedDiscFeelsDragAndTheFluidLosesWhatTheDiscGains) {
+  for (auto w : {coupling::Weighting::kLinear, coupling::Weighting::kNobleTorczynski}) {
+    const Result r = run(MPI_COMM_WORLD, 50, w, true);
+    EXPECT_GT(r.forces[0].fx, 0.0);  // drag along the flow
+    const double gained = r.forces[0].fx + r.forces[1].fx;
+    const double lost = r.momentum_before - r.momentum_after;
+    EXPECT_NEAR(lost, gained, 1e-12 * std::abs(gained) + 1e-15);
+  }
+}
+
+TEST(Coupling, ZeroWeightLeavesTheFluidAlone) {
+  const Result with = run(MPI_COMM_WORLD, 30, coupling::Weighting::kLinear, true, true);
+  const Result without = run(MPI_COMM_WORLD, 30, coupling::Weighting::kLinear, false);
+  EXPECT_EQ(with.fields, without.fields);
+  for (const auto& f : with.forces) {
+    EXPECT_EQ(f.fx, 0.0);
+    EXPECT_EQ(f.fy, 0.0);
+    EXPECT_EQ(f.torque, 0.0);
+  }
+}
+
+TEST(Coupling, FieldsAndForcesDoNotDependOnTheDecomposition) {
+  const Result parallel_run = run(MPI_COMM_WORLD, 60, coupling::Weighting::kLinear, true);
+  const Result serial_run = run(MPI_COMM_SELF, 60, coupling::Weighting::kLinear, true);
+  EXPECT_EQ(parallel_run.fields, serial_run.fields);  // bitwise
+  for (std::size_t d = 0; d < serial_run.forces.size(); ++d) {
+    EXPECT_NEAR(parallel_run.forces[d].fx, serial_run.forces[d].fx, 1e-12 * std::abs(serial_run.forces[d].fx));
+    EXPECT_NEAR(parallel_run.forces[d].fy, serial_run.forces[d].fy, 1e-12 * std::abs(serial_run.forces[0].fx));
+    EXPECT_NEAR(parallel_run.forces[d].torque, serial_run.forces[d].torque,
+                1e-12 * std::abs(serial_run.forces[0].fx) * 10.0);
+  }
+}
+
+}  // namespace
