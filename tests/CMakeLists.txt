@@ -29,7 +29,7 @@ set(REGRESS ${BPLBM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/regression/regress.py
     --build ${PROJECT_BINARY_DIR} --inputs ${PROJECT_SOURCE_DIR}/inputs --tools ${PROJECT_SOURCE_DIR}/tools
     --work ${CMAKE_CURRENT_BINARY_DIR}/regression-out --mpiexec ${MPIEXEC_EXECUTABLE})
 foreach(check poiseuille_trt poiseuille_bgk_order taylor_green_order decomposition_bitwise restart_bitwise
-        closed_box_mass channel_pressure bad_input xdmf stability_guard)
+        closed_box_mass channel_pressure bad_input xdmf stability_guard dfg)
   add_test(NAME regression_${check} COMMAND ${REGRESS} ${check})
   set_tests_properties(regression_${check} PROPERTIES ENVIRONMENT "${BPLBM_MPI_ENV}" TIMEOUT 600)
 endforeach()

@@ -179,10 +179,12 @@ void Simulation::write_checkpoint() {
 void Simulation::run() {
   if (core::is_root()) {
     const std::string path = settings_.output_dir + "/series.csv";
+    std::vector<std::string> columns = kSeriesColumns;
+    columns.insert(columns.end(), analysis_.series_columns.begin(), analysis_.series_columns.end());
     if (restarted_) {
-      series_.open_append(path, kSeriesColumns, static_cast<double>(step_));
+      series_.open_append(path, columns, static_cast<double>(step_));
     } else {
-      series_.open(path, kSeriesColumns);
+      series_.open(path, columns);
     }
   }
   if (settings_.output_interval > 0 && !restarted_) write_fields();
@@ -206,9 +208,13 @@ void Simulation::run() {
       const Check c = check();
       last_drift_ = drift(c);
       last_max_speed_ = c.max_speed;
+      std::vector<double> extra;
+      if (analysis_.at_check) extra = analysis_.at_check(fluid_, time_s());  // collective
       if (core::is_root()) {
-        series_.row({static_cast<double>(step_), time_s(), drift(c),
-                     units_.velocity_to_si(c.max_speed), c.max_speed});
+        std::vector<double> row = {static_cast<double>(step_), time_s(), drift(c),
+                                   units_.velocity_to_si(c.max_speed), c.max_speed};
+        row.insert(row.end(), extra.begin(), extra.end());
+        series_.row(row);
       }
       if (c.bad_cell >= 0) {
         const std::int64_t nx = fluid_.decomposition().nx();

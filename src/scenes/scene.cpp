@@ -6,6 +6,7 @@
 
 #include "bplbm/core/error.hpp"
 #include "bplbm/core/log.hpp"
+#include "bplbm/scenes/obstacles.hpp"
 #include "bplbm/scenes/schema.hpp"
 
 namespace bplbm::scenes {
@@ -263,9 +264,18 @@ Scene build_scene(const Config& cfg, MPI_Comm comm) {
     }
   }
 
-  // Analysis.
+  // Obstacles, and the analysis.
+  const Obstacles obstacles = read_obstacles(cfg, units, geo.lx, geo.ly);
   const std::string analysis = cfg.string("analysis.type");
-  if (analysis == "poiseuille") {
+  if (analysis != "cylinder") {
+    for (const char* key : {"analysis.reference_velocity", "analysis.probe_front_x", "analysis.probe_front_y",
+                            "analysis.probe_back_x", "analysis.probe_back_y"}) {
+      cfg.explain_unused(key, "analysis.type is '" + analysis + "'");
+    }
+  }
+  if (analysis == "cylinder") {
+    scene.analysis = cylinder_analysis(cfg, obstacles, units);
+  } else if (analysis == "poiseuille") {
     if (!walls_y || !px) cfg.fail("analysis.type", "poiseuille needs periodic left/right and wall bottom/top sides");
     if (ax == 0.0) cfg.fail("fluid.acceleration_x", "poiseuille needs a non-zero body acceleration along x");
     if (init != "rest") cfg.fail("initial.type", "poiseuille starts from rest");
@@ -355,6 +365,15 @@ Scene build_scene(const Config& cfg, MPI_Comm comm) {
   d.push_back(format("expected max velocity = %.6g m/s = %.6g lattice, Mach = %.4g", expected_speed, ul, mach));
   d.push_back(format("density variation from pressure differences = %.4g %%", 100.0 * drho));
   d.push_back(format("body force (lattice) = (%.6g, %.6g)", params.force_x, params.force_y));
+  if (!obstacles.discs.empty()) {
+    double smallest = obstacles.discs[0].disc.r;
+    for (const auto& o : obstacles.discs) smallest = std::min(smallest, o.disc.r);
+    d.push_back(format("obstacles = %zu, cells per smallest hydraulic diameter = %.4g, weighting %s",
+                       obstacles.discs.size(), 2.0 * smallest, cfg.string("coupling.weighting").c_str()));
+    if (2.0 * smallest < 10.0) {
+      scene.warnings.push_back(format("only %.3g cells per smallest hydraulic diameter (< 10)", 2.0 * smallest));
+    }
+  }
   d.push_back(format("end step = %lld (t = %.6g s)", static_cast<long long>(rs.end_step),
                      static_cast<double>(rs.end_step) * dt));
   if (mach > 0.1) scene.warnings.push_back(format("Mach number %.3g > 0.1: compressibility errors grow", mach));
@@ -417,6 +436,7 @@ Scene build_scene(const Config& cfg, MPI_Comm comm) {
         nullptr);
   }
 
+  install_obstacles(cfg, obstacles, *scene.fluid, tau);
   return scene;
 }
 
@@ -425,8 +445,10 @@ void check_restart_compatible(const Config& cfg, const std::string& saved_config
   std::string differences;
   for (const core::KeySpec& key : input_schema().keys()) {
     const std::string& n = key.name;
-    const bool physics = n.rfind("domain.", 0) == 0 || n.rfind("fluid.", 0) == 0 || n.rfind("time.", 0) == 0 ||
-                         n.rfind("boundary.", 0) == 0;
+    bool physics = false;
+    for (const char* section : {"domain.", "fluid.", "time.", "boundary.", "obstacles.", "coupling."}) {
+      physics = physics || n.rfind(section, 0) == 0;
+    }
     if (!physics) continue;
     const std::string was = saved.value_text(n), now = cfg.value_text(n);
     if (was == now) continue;
@@ -435,7 +457,7 @@ void check_restart_compatible(const Config& cfg, const std::string& saved_config
   }
   if (!differences.empty()) {
     throw core::InputError("--restart: the checkpoint was written with other physics; a restart must keep "
-                           "[domain], [fluid], [time] and [boundary.*] as they were:" +
+                           "[domain], [fluid], [time], [boundary.*], [obstacles] and [coupling] as they were:" +
                            differences);
   }
 }

@@ -130,11 +130,38 @@ core::Schema build() {
   s.add(real("initial.x", "m", "pulse: centre x", "", -kInf, kInf));
   s.add(real("initial.y", "m", "pulse: centre y", "", -kInf, kInf));
 
+  // [obstacles]: fixed discs the fluid sees through partially saturated cells.
+  for (const char* key : {"x", "y", "radius"}) {
+    KeySpec list{std::string("obstacles.") + key, KeyType::kRealList, "m",
+                 std::string("fixed discs: ") + (std::string(key) == "radius" ? "radii" : std::string(key) + " of the centres") +
+                     " (lists of equal length)",
+                 ""};
+    list.min = std::string(key) == "radius" ? 0.0 : -kInf;
+    list.min_exclusive = std::string(key) == "radius";
+    s.add(list);
+  }
+  s.add(real("obstacles.hydraulic_radius_ratio", "-", "the fluid sees a disc of radius ratio * radius", "1.0", 0,
+             1.0, true));
+
+  // [coupling]
+  s.add(choice("coupling.weighting",
+               "solid weight B of a cell with solid fraction eps: linear (B = eps) or noble-torczynski "
+               "(B = eps (tau - 1/2) / ((1 - eps) + (tau - 1/2)), the seed's; degenerates as tau -> 1/2)",
+               "\"linear\"", {"linear", "noble-torczynski"}));
+
   // [analysis]
   s.add(choice("analysis.type",
                "result computed at the end: none; poiseuille (body-force channel, summary error_linf_rel); "
-               "channel (pressure-driven, error_linf_rel); taylor-green (error_l2_rel)",
-               "\"none\"", {"none", "poiseuille", "channel", "taylor-green"}));
+               "channel (pressure-driven, error_linf_rel); taylor-green (error_l2_rel); cylinder (obstacle 0: "
+               "cd, cl, delta_p, recirculation_length)",
+               "\"none\"", {"none", "poiseuille", "channel", "taylor-green", "cylinder"}));
+  s.add(real("analysis.reference_velocity", "m/s", "cylinder: velocity U in cd = 2 F_x / (rho U^2 D)", "", 0, kInf,
+             true));
+  s.add(real("analysis.probe_front_x", "m", "cylinder: front pressure probe x (delta_p = p_front - p_back)", "",
+             -kInf, kInf));
+  s.add(real("analysis.probe_front_y", "m", "cylinder: front pressure probe y", "", -kInf, kInf));
+  s.add(real("analysis.probe_back_x", "m", "cylinder: back pressure probe x", "", -kInf, kInf));
+  s.add(real("analysis.probe_back_y", "m", "cylinder: back pressure probe y", "", -kInf, kInf));
   return s;
 }
 

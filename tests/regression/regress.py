@@ -189,6 +189,18 @@ def check_paraview():
     expect(p.returncode == 0, "ParaView's Xdmf3 reader reads every output")
 
 
+def check_dfg():
+    """DFG 2D-1 (immersed cylinder, D/h = 40): cd and delta_p within 1 % of Schaefer & Turek, recirculation
+    length in the accepted band widened by 2 %, cl within 15 % (its reference is small and sensitive)."""
+    code, s, _, _ = run(inp("dfg-2d1.cfg"), "dfg-2d1", sets=["output.final=false"])
+    expect(code == 0, "dfg-2d1.cfg exits 0")
+    cd, dp, cl, la = s["cd"], s["delta_p"], s["cl"], s["recirculation_length"]
+    expect(abs(cd / 5.57953523384 - 1) <= 0.01, f"cd = {cd:.5f} within 1 % of 5.57954")
+    expect(abs(dp / 0.11752016697 - 1) <= 0.01, f"delta_p = {dp:.5f} within 1 % of 0.11752")
+    expect(0.0842 * 0.98 <= la <= 0.0852 * 1.02, f"recirculation_length = {la:.5f} near 0.0842-0.0852")
+    expect(abs(cl / 0.010618948146 - 1) <= 0.15, f"cl = {cl:.5f} within 15 % of 0.010619")
+
+
 def check_stability_guard():
     """The stability guard stops with exit 3, names step and cell, and writes status 'unstable'."""
     code, s, text, _ = run(inp("taylor-green.cfg"), "unstable", sets=["run.max_lattice_velocity=1e-4"],

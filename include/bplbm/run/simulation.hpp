@@ -30,9 +30,12 @@ struct RunSettings {
   std::string config_text;  // resolved configuration, stored in outputs and checkpoints
 };
 
-/// The scene's own results, computed collectively at the end of the run and added to summary.json.
+/// The scene's own results: computed collectively at the end of the run and added to summary.json, and
+/// optionally at every check as extra series.csv columns.
 struct Analysis {
   std::function<void(const lbm::Fluid&, double time_s, io::Summary&)> at_end;
+  std::vector<std::string> series_columns;
+  std::function<std::vector<double>(const lbm::Fluid&, double time_s)> at_check;  // one value per column
 };
 
 class Simulation {

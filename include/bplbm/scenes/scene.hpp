@@ -31,7 +31,8 @@ struct Scene {
 Scene build_scene(const core::Config& config, MPI_Comm comm);
 
 /// Checks that a checkpoint (its stored configuration `saved_config`) continues the same physics as
-/// `config`: every key of [domain], [fluid], [time] and [boundary.*] must have the same value (run, output,
+/// `config`: every key of [domain], [fluid], [time], [boundary.*], [obstacles] and [coupling] must have the
+/// same value (run, output,
 /// initial and analysis keys may differ). Throws core::InputError listing each difference. Not collective
 /// (every rank sees the same texts).
 void check_restart_compatible(const core::Config& config, const std::string& saved_config,

@@ -1,0 +1,36 @@
+// Fixed obstacles ([obstacles], [coupling] keys) and the cylinder analysis (drag and lift coefficients,
+// pressure drop between two probes, recirculation length), SPEC §4 and §6.2.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "bplbm/core/config.hpp"
+#include "bplbm/core/units.hpp"
+#include "bplbm/coupling/coverage.hpp"
+#include "bplbm/lbm/fluid.hpp"
+#include "bplbm/run/simulation.hpp"
+
+namespace bplbm::scenes {
+
+struct Obstacles {
+  std::vector<coupling::SolidDisc> discs;  // lattice units, as the fluid sees them (hydraulic radius)
+  std::vector<double> radius_m;            // the discs' own radii
+  coupling::Weighting weighting = coupling::Weighting::kLinear;
+};
+
+/// Reads [obstacles] and [coupling]; throws core::InputError for lists of unequal length or discs outside
+/// the domain.
+Obstacles read_obstacles(const core::Config& cfg, const core::Units& units, double length_x, double length_y);
+
+/// Covers the fluid's owned cells with the obstacles (once: they do not move). Throws core::InputError
+/// naming obstacles.x when a disc covers a pressure or velocity boundary node.
+void install_obstacles(const core::Config& cfg, const Obstacles& obstacles, lbm::Fluid& fluid, double tau);
+
+/// The cylinder analysis for obstacle 0 (SPEC §6.2), in the benchmark's units: summary keys cd, cl
+/// (2 F / (rho U^2 D), D the obstacle's diameter), drag_n_per_m, lift_n_per_m, delta_p (Pa, front minus
+/// back probe, if the probe keys are given) and recirculation_length (m, from the rear of the disc to where
+/// u_x on its axis turns positive again; 0 without a recirculation zone).
+run::Analysis cylinder_analysis(const core::Config& cfg, const Obstacles& obstacles, const core::Units& units);
+
+}  // namespace bplbm::scenes

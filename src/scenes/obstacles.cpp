@@ -1,0 +1,178 @@
+#include "bplbm/scenes/obstacles.hpp"
+
+#include <mpi.h>
+
+#include <array>
+#include <cmath>
+#include <stdexcept>
+
+#include "bplbm/core/error.hpp"
+#include "bplbm/core/log.hpp"
+
+namespace bplbm::scenes {
+namespace {
+
+using core::Config;
+using core::format;
+
+// Gauge pressure [Pa] at a probe on the surface of (or near) a disc, along its horizontal axis: cells under
+// the partially saturated layer carry no physical pressure, so the value is extrapolated linearly in x from
+// the two nearest cell columns on the fluid side (away from the disc centre), interpolated between the two
+// rows around the probe's y. Collective.
+double sample_pressure(const lbm::Fluid& fluid, const core::Units& units, const coupling::Disc& disc, double x_m,
+                       double y_m) {
+  const auto& b = fluid.decomposition().box();
+  const double gx = x_m / units.h - 0.5, gy = y_m / units.h - 0.5;  // in cell-centre coordinates
+  const bool front = x_m / units.h < disc.x;
+  // Nearest column centre on the fluid side, then one further out.
+  const std::int64_t i1 = front ? static_cast<std::int64_t>(std::floor(gx)) : static_cast<std::int64_t>(std::ceil(gx));
+  const std::int64_t i2 = front ? i1 - 1 : i1 + 1;
+  const double t = (gx - static_cast<double>(i1)) / static_cast<double>(i1 - i2);  // extrapolation weight
+  const std::int64_t j0 = static_cast<std::int64_t>(std::floor(gy));
+  const double ty = gy - static_cast<double>(j0);
+  double p = 0.0;
+  for (int dj = 0; dj < 2; ++dj) {
+    const std::int64_t j = j0 + dj - b.ys;
+    if (j < 0 || j >= b.ym) continue;
+    const double wy = dj ? ty : 1.0 - ty;
+    for (const auto& [col, wx] : {std::pair{i1, 1.0 + t}, std::pair{i2, -t}}) {
+      const std::int64_t i = col - b.xs;
+      if (i < 0 || i >= b.xm) continue;
+      p += wy * wx * units.gauge_pressure_from_density(fluid.moments(i, j).rho);
+    }
+  }
+  double total = 0.0;
+  MPI_Allreduce(&p, &total, 1, MPI_DOUBLE, MPI_SUM, fluid.decomposition().comm());
+  return total;
+}
+
+// x velocity [lattice] along the horizontal line y (lattice units, cell centres at j + 0.5), one value per
+// column, interpolated between the two rows around it. Collective.
+std::vector<double> axis_velocity(const lbm::Fluid& fluid, double y) {
+  const auto& dec = fluid.decomposition();
+  const auto& b = dec.box();
+  const double gy = y - 0.5;
+  const std::int64_t j0 = static_cast<std::int64_t>(std::floor(gy));
+  const double ty = gy - static_cast<double>(j0);
+  std::vector<double> local(static_cast<std::size_t>(dec.nx()), 0.0), global(local.size(), 0.0);
+  for (int dj = 0; dj < 2; ++dj) {
+    const std::int64_t j = j0 + dj - b.ys;
+    if (j < 0 || j >= b.ym) continue;
+    for (std::int64_t i = 0; i < b.xm; ++i) {
+      local[static_cast<std::size_t>(b.xs + i)] += (dj ? ty : 1.0 - ty) * fluid.moments(i, j).ux;
+    }
+  }
+  MPI_Allreduce(local.data(), global.data(), static_cast<int>(local.size()), MPI_DOUBLE, MPI_SUM, dec.comm());
+  return global;
+}
+
+}  // namespace
+
+Obstacles read_obstacles(const Config& cfg, const core::Units& units, double length_x, double length_y) {
+  Obstacles ob;
+  const bool any = cfg.given("obstacles.x") || cfg.given("obstacles.y") || cfg.given("obstacles.radius");
+  if (!any) {
+    for (const char* key : {"obstacles.hydraulic_radius_ratio", "coupling.weighting"}) {
+      cfg.explain_unused(key, "no obstacles are given");
+    }
+    return ob;
+  }
+  const std::vector<double> x = cfg.real_list("obstacles.x"), y = cfg.real_list("obstacles.y");
+  const std::vector<double> r = cfg.real_list("obstacles.radius");
+  if (x.size() != r.size()) cfg.fail("obstacles.x", format("has %zu entries but obstacles.radius %zu", x.size(), r.size()));
+  if (y.size() != r.size()) cfg.fail("obstacles.y", format("has %zu entries but obstacles.radius %zu", y.size(), r.size()));
+  if (r.empty()) cfg.fail("obstacles.radius", "is empty");
+  const double ratio = cfg.real("obstacles.hydraulic_radius_ratio");
+  ob.weighting = coupling::weighting_from_name(cfg.string("coupling.weighting"));
+  for (std::size_t n = 0; n < r.size(); ++n) {
+    if (x[n] - r[n] < 0.0 || x[n] + r[n] > length_x || y[n] - r[n] < 0.0 || y[n] + r[n] > length_y) {
+      cfg.fail("obstacles.x", format("obstacle %zu (centre %g, %g m, radius %g m) does not lie inside the domain", n,
+                                     x[n], y[n], r[n]));
+    }
+    ob.discs.push_back({{x[n] / units.h, y[n] / units.h, ratio * r[n] / units.h}, 0.0, 0.0, 0.0});
+    ob.radius_m.push_back(r[n]);
+  }
+  return ob;
+}
+
+void install_obstacles(const Config& cfg, const Obstacles& ob, lbm::Fluid& fluid, double tau) {
+  if (ob.discs.empty()) return;
+  std::int64_t dropped = 0;
+  auto cells = coupling::cover(ob.discs, fluid.decomposition().box(), fluid.grid(), ob.weighting, tau, &dropped);
+  std::int64_t total = 0;
+  MPI_Allreduce(&dropped, &total, 1, MPI_INT64_T, MPI_SUM, fluid.decomposition().comm());
+  if (total > 0) {
+    core::warn_root(format("%lld cell shares dropped: more than %d obstacles overlap one cell",
+                           static_cast<long long>(total), lbm::SolidCell::kSlots));
+  }
+  int bad = 0;
+  try {
+    fluid.set_solid_cells(std::move(cells));
+  } catch (const std::invalid_argument&) {
+    bad = 1;
+  }
+  int any_bad = 0;
+  MPI_Allreduce(&bad, &any_bad, 1, MPI_INT, MPI_MAX, fluid.decomposition().comm());
+  if (any_bad) cfg.fail("obstacles.x", "an obstacle covers a cell of a pressure or velocity boundary");
+}
+
+run::Analysis cylinder_analysis(const Config& cfg, const Obstacles& ob, const core::Units& units) {
+  if (ob.discs.empty()) cfg.fail("analysis.type", "cylinder needs an obstacle (obstacles.x, .y, .radius)");
+  const double u_ref = cfg.real("analysis.reference_velocity");
+  const bool probes = cfg.given("analysis.probe_front_x");
+  double front_x = 0.0, front_y = 0.0, back_x = 0.0, back_y = 0.0;
+  if (probes) {
+    front_x = cfg.real("analysis.probe_front_x");
+    front_y = cfg.real("analysis.probe_front_y");
+    back_x = cfg.real("analysis.probe_back_x");
+    back_y = cfg.real("analysis.probe_back_y");
+  }
+  const coupling::SolidDisc disc = ob.discs[0];
+  const double diameter = 2.0 * ob.radius_m[0];
+  const double q = 0.5 * units.rho * u_ref * u_ref * diameter;
+  // Drag and lift coefficients of the last step (collective).
+  auto coefficients = [=](const lbm::Fluid& fluid) {
+    const auto& dec = fluid.decomposition();
+    const auto forces = coupling::solid_forces(fluid.solid_cells(), {disc}, dec.box(), fluid.grid(), dec.comm());
+    return std::array<double, 2>{units.force_per_depth_to_si(forces[0].fx) / q,
+                                 units.force_per_depth_to_si(forces[0].fy) / q};
+  };
+  run::Analysis a;
+  a.series_columns = {"cd", "cl"};
+  a.at_check = [=](const lbm::Fluid& fluid, double) {
+    const auto c = coefficients(fluid);
+    return std::vector<double>{c[0], c[1]};
+  };
+  a.at_end = [=](const lbm::Fluid& fluid, double, io::Summary& summary) {
+    const auto c = coefficients(fluid);
+    const double fx = c[0] * q, fy = c[1] * q;
+    summary.set("cd", c[0]);
+    summary.set("cl", c[1]);
+    summary.set("drag_n_per_m", fx);
+    summary.set("lift_n_per_m", fy);
+    if (probes) {
+      summary.set("delta_p", sample_pressure(fluid, units, disc.disc, front_x, front_y) -
+                                 sample_pressure(fluid, units, disc.disc, back_x, back_y));
+    }
+    // Recirculation: behind the rear of the disc u_x on the axis turns negative (within one radius: the
+    // first cells may still carry the smeared solid boundary) and then positive again; linear interpolation
+    // between cell centres gives the reattachment point.
+    const std::vector<double> u = axis_velocity(fluid, disc.disc.y);
+    const double rear = disc.disc.x + disc.disc.r;
+    const std::size_t first = static_cast<std::size_t>(std::max(0.0, std::ceil(rear - 0.5)));
+    std::size_t i = first;
+    while (i < u.size() && u[i] >= 0.0 && static_cast<double>(i) + 0.5 < rear + disc.disc.r) ++i;
+    double length = 0.0;
+    if (i < u.size() && u[i] < 0.0) {
+      while (i + 1 < u.size() && u[i + 1] < 0.0) ++i;
+      if (i + 1 < u.size()) {
+        const double zero = static_cast<double>(i) + 0.5 + (-u[i]) / (u[i + 1] - u[i]);
+        length = (zero - rear) * units.h;
+      }
+    }
+    summary.set("recirculation_length", length);
+  };
+  return a;
+}
+
+}  // namespace bplbm::scenes
