@@ -116,14 +116,23 @@ def check_taylor_green_order():
 
 
 def check_decomposition_bitwise():
-    """taylor-green.cfg and poiseuille.cfg on 1, 2, 3, 4 ranks (and a 1 x 4 grid): identical HDF5 datasets."""
-    for cfg, sets in (("taylor-green.cfg", []), ("poiseuille.cfg", ["run.steps=5000"])):
+    """taylor-green.cfg, poiseuille.cfg and dfg-2d1.cfg (a fixed immersed cylinder, coarser and shorter) on
+    1, 2, 3, 4 ranks (and a 1 x 4 grid): identical HDF5 datasets; cd equal to 1e-12 relative."""
+    dfg = ["domain.nx=440", "domain.ny=82", "run.steps=400"]
+    for cfg, sets in (("taylor-green.cfg", []), ("poiseuille.cfg", ["run.steps=5000"]), ("dfg-2d1.cfg", dfg)):
         ref = None
+        ref_cd = None
         for ranks, extra in ((1, []), (2, []), (3, []), (4, []), (4, ["-da_processors_x", "1", "-da_processors_y", "4"])):
             name = f"decomp-{cfg}-{ranks}-{len(extra)}"
-            code, _, _, _ = run(inp(cfg), name, ranks=ranks, sets=sets, extra=extra)
+            code, s, _, _ = run(inp(cfg), name, ranks=ranks, sets=sets, extra=extra)
             expect(code == 0, f"{cfg} on {ranks} ranks {' '.join(extra)} exits 0")
             path = final_fields(name)
+            if "cd" in s:
+                if ref_cd is None:
+                    ref_cd = s["cd"]
+                else:
+                    expect(abs(s["cd"] - ref_cd) <= 1e-12 * abs(ref_cd),
+                           f"{cfg}: cd on {ranks} ranks {s['cd']!r} equals {ref_cd!r} to 1e-12")
             if ref is None:
                 ref = path
             else:
