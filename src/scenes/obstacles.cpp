@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cmath>
+#include <memory>
 #include <stdexcept>
 
 #include "bplbm/core/error.hpp"
@@ -64,6 +65,50 @@ std::vector<double> axis_velocity(const lbm::Fluid& fluid, double y) {
   }
   MPI_Allreduce(local.data(), global.data(), static_cast<int>(local.size()), MPI_DOUBLE, MPI_SUM, dec.comm());
   return global;
+}
+
+// Vortex shedding from the lift history: upward zero crossings of cl - mean(cl) in the second half of the
+// run (linear interpolation between checks), with a lift amplitude of at least 1e-3. Needs several checks
+// per period (run.check_interval).
+struct Shedding {
+  int periods = 0;
+  double period_s = 0.0, cd_mean = 0.0, cl_mean = 0.0, cl_amplitude = 0.0, cd_max = 0.0;
+};
+
+Shedding shedding(const std::vector<std::array<double, 3>>& h) {
+  Shedding s;
+  if (h.size() < 8) return s;
+  const std::size_t begin = h.size() / 2;
+  double cl_mean = 0.0;
+  for (std::size_t k = begin; k < h.size(); ++k) cl_mean += h[k][2];
+  cl_mean /= static_cast<double>(h.size() - begin);
+  std::vector<double> ups;
+  for (std::size_t k = begin + 1; k < h.size(); ++k) {
+    const double a = h[k - 1][2] - cl_mean, b = h[k][2] - cl_mean;
+    if (a < 0.0 && b >= 0.0) ups.push_back(h[k - 1][0] + (h[k][0] - h[k - 1][0]) * (-a) / (b - a));
+  }
+  if (ups.size() < 3) return s;
+  s.periods = static_cast<int>(ups.size()) - 1;
+  s.period_s = (ups.back() - ups.front()) / s.periods;
+  // Means and extremes over whole periods.
+  double cd = 0.0, cl = 0.0, lo = 1e300, hi = -1e300, cd_hi = -1e300;
+  int n = 0;
+  for (const auto& row : h) {
+    if (row[0] < ups.front() || row[0] > ups.back()) continue;
+    cd += row[1];
+    cl += row[2];
+    lo = std::min(lo, row[2]);
+    hi = std::max(hi, row[2]);
+    cd_hi = std::max(cd_hi, row[1]);
+    ++n;
+  }
+  s.cd_mean = cd / n;
+  s.cl_mean = cl / n;
+  s.cl_amplitude = 0.5 * (hi - lo);
+  s.cd_max = cd_hi;
+  // A steady wake only jitters at round-off and convergence level: not shedding.
+  if (s.cl_amplitude < 1e-3) return Shedding{};
+  return s;
 }
 
 }  // namespace
@@ -139,17 +184,28 @@ run::Analysis cylinder_analysis(const Config& cfg, const Obstacles& ob, const co
   };
   run::Analysis a;
   a.series_columns = {"cd", "cl"};
-  a.at_check = [=](const lbm::Fluid& fluid, double) {
+  // (time, cd, cl) at every check, for the shedding analysis at the end (same on every rank).
+  auto history = std::make_shared<std::vector<std::array<double, 3>>>();
+  a.at_check = [=](const lbm::Fluid& fluid, double time_s) {
     const auto c = coefficients(fluid);
+    history->push_back({time_s, c[0], c[1]});
     return std::vector<double>{c[0], c[1]};
   };
   a.at_end = [=](const lbm::Fluid& fluid, double, io::Summary& summary) {
     const auto c = coefficients(fluid);
-    const double fx = c[0] * q, fy = c[1] * q;
-    summary.set("cd", c[0]);
-    summary.set("cl", c[1]);
-    summary.set("drag_n_per_m", fx);
-    summary.set("lift_n_per_m", fy);
+    const Shedding shed = shedding(*history);
+    summary.set("cd", shed.periods >= 2 ? shed.cd_mean : c[0]);  // time-mean where the wake sheds
+    summary.set("cl", shed.periods >= 2 ? shed.cl_mean : c[1]);
+    summary.set("cd_final", c[0]);
+    summary.set("cl_final", c[1]);
+    summary.set("drag_n_per_m", c[0] * q);
+    summary.set("lift_n_per_m", c[1] * q);
+    summary.set("shedding_periods", static_cast<std::int64_t>(shed.periods));
+    if (shed.periods >= 2) {
+      summary.set("strouhal", diameter / (u_ref * shed.period_s));
+      summary.set("cl_amplitude", shed.cl_amplitude);
+      summary.set("cd_max", shed.cd_max);
+    }
     if (probes) {
       summary.set("delta_p", sample_pressure(fluid, units, disc.disc, front_x, front_y) -
                                  sample_pressure(fluid, units, disc.disc, back_x, back_y));

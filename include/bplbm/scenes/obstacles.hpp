@@ -28,7 +28,9 @@ Obstacles read_obstacles(const core::Config& cfg, const core::Units& units, doub
 void install_obstacles(const core::Config& cfg, const Obstacles& obstacles, lbm::Fluid& fluid, double tau);
 
 /// The cylinder analysis for obstacle 0 (SPEC §6.2), in the benchmark's units: summary keys cd, cl
-/// (2 F / (rho U^2 D), D the obstacle's diameter), drag_n_per_m, lift_n_per_m, delta_p (Pa, front minus
+/// (2 F / (rho U^2 D), D the obstacle's diameter; time means over whole shedding periods where the wake
+/// sheds, else the final values cd_final, cl_final), strouhal, cl_amplitude, cd_max and shedding_periods
+/// (from the lift history of the second half of the run), drag_n_per_m, lift_n_per_m, delta_p (Pa, front minus
 /// back probe, if the probe keys are given) and recirculation_length (m, from the rear of the disc to where
 /// u_x on its axis turns positive again; 0 without a recirculation zone).
 run::Analysis cylinder_analysis(const core::Config& cfg, const Obstacles& obstacles, const core::Units& units);
