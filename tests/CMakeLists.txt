@@ -5,7 +5,7 @@ set(BPLBM_MPI_ENV "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMP
 set(BPLBM_MPIEXEC ${MPIEXEC_EXECUTABLE} --oversubscribe)
 
 # Serial unit tests.
-add_executable(unit_tests unit/test_config.cpp unit/test_collision.cpp unit/test_solid_fraction.cpp unit/test_dem_collision.cpp unit/test_dem_bonds.cpp unit/test_dem_energy.cpp unit/test_dem_friction.cpp unit/test_dem_cell_list.cpp unit/test_dem_packing.cpp unit/test_dem_state.cpp unit/test_dem_circle_wall.cpp)
+add_executable(unit_tests unit/test_config.cpp unit/test_collision.cpp unit/test_solid_fraction.cpp unit/test_dem_collision.cpp unit/test_dem_bonds.cpp unit/test_dem_energy.cpp unit/test_dem_friction.cpp unit/test_dem_cell_list.cpp unit/test_dem_packing.cpp unit/test_dem_state.cpp unit/test_dem_circle_wall.cpp unit/test_dem_preparation.cpp)
 target_link_libraries(unit_tests PRIVATE bplbm_run bplbm_coupling bplbm_lbm bplbm_dem bplbm_core GTest::gtest_main)
 add_test(NAME unit COMMAND unit_tests)
 
@@ -31,7 +31,7 @@ set(REGRESS ${BPLBM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/regression/regress.py
 foreach(check poiseuille_trt poiseuille_bgk_order taylor_green_order decomposition_bitwise restart_bitwise
         closed_box_mass channel_pressure bad_input xdmf stability_guard dfg
         moving_disc_galilean dem_collision bond_tension dem_decomposition settling_disc coupled_restart
-        dem_restart pressure_schedule disc_in_channel)
+        dem_restart pressure_schedule disc_in_channel wellbore_small)
   add_test(NAME regression_${check} COMMAND ${REGRESS} ${check})
   set_tests_properties(regression_${check} PROPERTIES ENVIRONMENT "${BPLBM_MPI_ENV}" TIMEOUT 600)
 endforeach()

@@ -1,6 +1,7 @@
 #include "bplbm/coupling/coverage.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <map>
 #include <stdexcept>
 
@@ -19,9 +20,16 @@ double weight(Weighting w, double epsilon, double tau) {
 }
 
 Coverage::Coverage(const std::vector<SolidDisc>& discs, std::vector<bool> moving, const parallel::Box& box,
-                   const lbm::LocalGrid& grid, Weighting weighting, double tau)
-    : moving_(std::move(moving)), box_(box), grid_(grid), weighting_(weighting), tau_(tau) {
+                   const lbm::LocalGrid& grid, Weighting weighting, double tau, double tolerance)
+    : moving_(std::move(moving)),
+      box_(box),
+      grid_(grid),
+      weighting_(weighting),
+      tau_(tau),
+      tolerance_(tolerance),
+      cache_(discs.size()) {
   if (moving_.size() != discs.size()) throw std::invalid_argument("Coverage: one moving flag per disc");
+  if (!(tolerance >= 0.0)) throw std::invalid_argument("Coverage: the tolerance must be >= 0");
   Shares fixed;  // ordered by cell
   for (std::size_t d = 0; d < discs.size(); ++d) {
     if (!moving_[d]) add_shares(discs[d], static_cast<std::int32_t>(d), fixed);
@@ -94,15 +102,33 @@ void Coverage::cells_into(const std::vector<SolidDisc>& discs, std::vector<lbm::
   for (std::size_t d = 0; d < discs.size(); ++d) {
     if (!moving_[d]) continue;
     const std::int32_t id = static_cast<std::int32_t>(d);
-    for_each_covered_cell(discs[d].disc, [&](std::int64_t gi, std::int64_t gj, double eps) {
-      const std::int64_t i = gi - box_.xs, j = gj - box_.ys;
-      if (i < 0 || j < 0 || i >= box_.xm || j >= box_.ym) return;
-      const std::ptrdiff_t offset = grid_.index(i, j);
+    const Disc& disc = discs[d].disc;
+    Cached& c = cache_[d];
+    if (!(c.r == disc.r && std::abs(disc.x - c.x) <= tolerance_ && std::abs(disc.y - c.y) <= tolerance_)) {
+      // Anew, over the part of the disc's bounding box in this rank's box only.
+      ++recomputed_;
+      c.x = disc.x;
+      c.y = disc.y;
+      c.r = disc.r;
+      c.cells.clear();
+      const CellRange range = covered_cells(disc);
+      const std::int64_t i0 = std::max(range.i0, box_.xs), i1 = std::min(range.i1, box_.xs + box_.xm);
+      const std::int64_t j0 = std::max(range.j0, box_.ys), j1 = std::min(range.j1, box_.ys + box_.ym);
+      for (std::int64_t gj = j0; gj < j1; ++gj) {
+        for (std::int64_t gi = i0; gi < i1; ++gi) {
+          const double eps = cell_solid_fraction(gi, gj, disc);
+          if (eps > 0.0) c.cells.emplace_back(grid_.index(gi - box_.xs, gj - box_.ys), eps);
+        }
+      }
+    } else {
+      ++reused_;
+    }
+    for (const auto& [offset, eps] : c.cells) {
       std::int32_t& head = head_[static_cast<std::size_t>(offset)];
       if (head < 0) touched_.push_back(offset);
       links_.push_back({{eps, id}, head});
       head = static_cast<std::int32_t>(links_.size() - 1);
-    });
+    }
   }
   for (std::ptrdiff_t offset : touched_) {
     const std::int32_t k = fixed_index_[static_cast<std::size_t>(offset)];

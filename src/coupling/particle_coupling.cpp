@@ -40,13 +40,20 @@ ParticleCoupling::ParticleCoupling(lbm::Fluid& fluid, dem::DemSystem& system, co
       dt_dem_(units.dt / params.substeps),
       coverage_(lattice_discs(system.particles(), units, params.hydraulic_radius_ratio),
                 std::vector<bool>(system.particles().size(), true), fluid.decomposition().box(), fluid.grid(),
-                params.weighting, params.tau),
+                params.weighting, params.tau, params.cover_tolerance),
       forces_si_(system.particles().size()) {
   if (params.substeps < 1) throw std::invalid_argument("ParticleCoupling: substeps must be >= 1");
   int open = fluid.boundaries().zou_he_nodes().empty() ? 0 : 1;
   MPI_Allreduce(MPI_IN_PLACE, &open, 1, MPI_INT, MPI_MAX, fluid.decomposition().comm());
   open_sides_ = open != 0;
   cover();
+}
+
+void ParticleCoupling::particles_changed() {
+  update_discs();
+  coverage_ = Coverage(discs_, std::vector<bool>(discs_.size(), true), fluid_.decomposition().box(),
+                       fluid_.grid(), params_.weighting, params_.tau, params_.cover_tolerance);
+  forces_si_.assign(discs_.size(), SolidForce{});
 }
 
 void ParticleCoupling::update_discs() {
@@ -110,14 +117,19 @@ void ParticleCoupling::exchange_and_advance(std::int64_t step) {
                       core::format("numerical instability at step %lld: particle %lld has a non-finite state",
                                    static_cast<long long>(step), static_cast<long long>(bad)));
   }
-  const double overlap = system_.max_relative_overlap();
-  if (overlap > params_.max_overlap_ratio) {
+  const dem::DemSystem::Overlap o = system_.worst_overlap();
+  if (o.ratio > params_.max_overlap_ratio) {
+    const std::string what =
+        o.id_b >= 0 ? core::format("particles %lld and %lld", static_cast<long long>(o.id_a),
+                                   static_cast<long long>(o.id_b))
+                    : core::format("particle %lld and wall %d", static_cast<long long>(o.id_a), o.wall);
     throw core::Error(
         core::ExitCode::kUnstable,
         core::format("numerical instability at step %lld: an overlap reaches %.3g of the smaller "
-                     "radius (limit dem.max_overlap = %.3g; a smaller DEM time step or softer "
-                     "contacts)",
-                     static_cast<long long>(step), overlap, params_.max_overlap_ratio));
+                     "radius (%s at %.4g, %.4g m; limit dem.max_overlap = %.3g; a smaller DEM time step or "
+                     "softer contacts)",
+                     static_cast<long long>(step), o.ratio, what.c_str(), o.x, o.y,
+                     params_.max_overlap_ratio));
   }
 }
 

@@ -29,6 +29,8 @@ void BondParams::validate() const {
     fail("tensile strength F_bn must be positive and finite [N]");
   if (shear_strength && (!(*shear_strength > 0.0) || !std::isfinite(*shear_strength)))
     fail("shear strength F_bt must be positive and finite [N]");
+  if (!(shear_friction >= 0.0) || !std::isfinite(shear_friction))
+    fail("shear friction must be >= 0 and finite");
   if (!(softening_ratio >= 1.0) || !std::isfinite(softening_ratio))
     fail("softening ratio delta_2/delta_1 must be >= 1 and finite");
   if (!(damping_ratio >= 0.0) || !std::isfinite(damping_ratio)) fail("damping ratio must be >= 0 and finite");

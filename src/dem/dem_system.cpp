@@ -257,6 +257,104 @@ void DemSystem::restore(const DemState& s, bool forces_valid) {
   time_ = s.time;
 }
 
+std::size_t DemSystem::remove_particles(const std::vector<std::int64_t>& ids) {
+  std::vector<std::int64_t> gone;
+  for (std::int64_t id : ids)
+    if (particles_.index_of(id) >= 0) gone.push_back(id);
+  if (gone.empty()) return 0;
+  std::sort(gone.begin(), gone.end());
+  gone.erase(std::unique(gone.begin(), gone.end()), gone.end());
+  auto removed = [&](std::int64_t id) { return std::binary_search(gone.begin(), gone.end(), id); };
+  std::erase_if(bonds_, [&](const Bond& b) { return removed(b.id_a) || removed(b.id_b); });
+  // From the highest index down, so that a swap never moves a particle still to be removed past the scan.
+  std::vector<std::size_t> index;
+  for (std::int64_t id : gone) index.push_back(static_cast<std::size_t>(particles_.index_of(id)));
+  std::sort(index.rbegin(), index.rend());
+  for (std::size_t i : index) particles_.swap_remove(i);
+  // The pair and wall lists name local indices: keep the histories of the contacts that stay, by id.
+  std::vector<ContactPair> pairs;
+  for (const ContactPair& c : contacts_.pairs())
+    if (!removed(c.id_a) && !removed(c.id_b)) pairs.push_back(c);
+  std::vector<WallContact> walls;
+  for (const WallContact& c : contacts_.wall_contacts())
+    if (!removed(c.id)) walls.push_back(c);
+  for (ContactPair& c : pairs) {
+    c.a = static_cast<std::int32_t>(particles_.index_of(c.id_a));
+    c.b = static_cast<std::int32_t>(particles_.index_of(c.id_b));
+  }
+  for (WallContact& c : walls) c.index = static_cast<std::int32_t>(particles_.index_of(c.id));
+  contacts_.restore(std::move(pairs), std::move(walls));
+  refresh_bond_indices();
+  forces_current_ = false;
+  return gone.size();
+}
+
+void DemSystem::scale_radii(double factor) {
+  if (!(factor > 0.0) || !std::isfinite(factor))
+    throw std::invalid_argument("scale_radii: the factor must be positive and finite");
+  ParticleStore& p = particles_;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    p.radius[i] *= factor;
+    p.mass[i] *= factor * factor;
+    p.inertia[i] *= factor * factor * factor * factor;
+  }
+  contacts_.invalidate();
+  forces_current_ = false;
+}
+
+void DemSystem::set_radii(const std::vector<double>& radii) {
+  ParticleStore& p = particles_;
+  if (radii.size() != p.size()) throw std::invalid_argument("set_radii: one radius per particle");
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (!(radii[i] > 0.0) || !std::isfinite(radii[i]))
+      throw std::invalid_argument("set_radii: radii must be positive and finite");
+    const double f = radii[i] / p.radius[i];
+    p.radius[i] = radii[i];
+    p.mass[i] *= f * f;
+    p.inertia[i] *= f * f * f * f;
+  }
+  contacts_.invalidate();
+  forces_current_ = false;
+}
+
+double DemSystem::mean_stress(double area) const {
+  const ParticleStore& p = particles_;
+  const double k = params_.contact.k_n;
+  double sum = 0.0;
+  for (const ContactPair& c : contacts_.pairs()) {
+    if (c.bonded) continue;
+    const double l = std::hypot(p.x[c.b] - p.x[c.a], p.y[c.b] - p.y[c.a]);
+    const double overlap = p.radius[c.a] + p.radius[c.b] - l;
+    if (overlap > 0.0) sum += k * overlap * l;
+  }
+  for (const WallContact& c : contacts_.wall_contacts()) {
+    const WallPoint wp = wall_point(walls_[c.wall], Vec2{p.x[c.index], p.y[c.index]});
+    const double overlap = p.radius[c.index] - wp.distance;
+    if (overlap > 0.0) sum += k * overlap * (p.radius[c.index] - overlap);
+  }
+  if (params_.bond) {
+    for (const Bond& b : bonds_) {
+      const double l = std::hypot(p.x[b.b] - p.x[b.a], p.y[b.b] - p.y[b.a]);
+      sum += params_.bond->k_n * (p.radius[b.a] + p.radius[b.b] - l - b.rest_overlap) * l;
+    }
+  }
+  return sum / (2.0 * area * params_.depth);
+}
+
+double DemSystem::mean_relative_overlap() const {
+  const ParticleStore& p = particles_;
+  double sum = 0.0;
+  std::size_t n = 0;
+  for (const ContactPair& c : contacts_.pairs()) {
+    const double overlap =
+        p.radius[c.a] + p.radius[c.b] - std::hypot(p.x[c.b] - p.x[c.a], p.y[c.b] - p.y[c.a]);
+    if (overlap <= 0.0) continue;
+    sum += overlap / std::fmin(p.radius[c.a], p.radius[c.b]);
+    ++n;
+  }
+  return n > 0 ? sum / static_cast<double>(n) : 0.0;
+}
+
 double DemSystem::critical_time_step() const {
   double k_max = contact_model_.max_stiffness();
   if (bond_model_) k_max = std::fmax(k_max, bond_model_->max_stiffness());
@@ -310,17 +408,22 @@ std::int64_t DemSystem::first_nonfinite_particle() const {
   return bad;
 }
 
-double DemSystem::max_relative_overlap() const {
+double DemSystem::max_relative_overlap() const { return worst_overlap().ratio; }
+
+DemSystem::Overlap DemSystem::worst_overlap() const {
   const ParticleStore& p = particles_;
-  double worst = 0.0;
+  Overlap worst;
   for (const ContactPair& c : contacts_.pairs()) {
     const double overlap =
         p.radius[c.a] + p.radius[c.b] - std::hypot(p.x[c.b] - p.x[c.a], p.y[c.b] - p.y[c.a]);
-    worst = std::fmax(worst, overlap / std::fmin(p.radius[c.a], p.radius[c.b]));
+    const double ratio = overlap / std::fmin(p.radius[c.a], p.radius[c.b]);
+    if (ratio > worst.ratio)
+      worst = {ratio, c.id_a, c.id_b, -1, 0.5 * (p.x[c.a] + p.x[c.b]), 0.5 * (p.y[c.a] + p.y[c.b])};
   }
   for (const WallContact& c : contacts_.wall_contacts()) {
     const WallPoint wp = wall_point(walls_[c.wall], Vec2{p.x[c.index], p.y[c.index]});
-    worst = std::fmax(worst, (p.radius[c.index] - wp.distance) / p.radius[c.index]);
+    const double ratio = (p.radius[c.index] - wp.distance) / p.radius[c.index];
+    if (ratio > worst.ratio) worst = {ratio, c.id, -1, c.wall, p.x[c.index], p.y[c.index]};
   }
   return worst;
 }

@@ -156,8 +156,9 @@ BoundaryConditions::BoundaryConditions(const parallel::Decomposition& dec, const
                              (side == Side::kBottom && gj == 0) || (side == Side::kTop && gj == ny - 1);
         const std::int64_t t = s < 2 ? gj : gi;
         if (!on_side || !open_at(side, t)) continue;
-        ZouHeNode node{receiver,   side,          sp.type == SideType::kPressure,
-                       sp.density, sp.velocity_x, sp.velocity_y};
+        ZouHeNode node{receiver,       side,       sp.type == SideType::kPressure,
+                       sp.equilibrium, sp.density, sp.velocity_x,
+                       sp.velocity_y};
         if (sp.type == SideType::kParabolic) {
           const double length = static_cast<double>(sp.segment_end - sp.segment_begin);
           const double pos = static_cast<double>(t - sp.segment_begin) + 0.5;
@@ -195,7 +196,7 @@ std::int32_t BoundaryConditions::cell_type(std::int64_t i, std::int64_t j) const
   return cell_types_[static_cast<std::size_t>(j * xm_ + i)];
 }
 
-void BoundaryConditions::reconstruct(const ZouHeNode& node, double* f) {
+bool BoundaryConditions::reconstruct(const ZouHeNode& node, double* f) {
   const Frame fr = frame(node.side);
   const int n = d2q9::direction(fr.nx, fr.ny), mn = d2q9::kOpposite[n];
   const int t = d2q9::direction(fr.tx, fr.ty), mt = d2q9::kOpposite[t];
@@ -215,10 +216,16 @@ void BoundaryConditions::reconstruct(const ZouHeNode& node, double* f) {
     ut = node.ux * fr.tx + node.uy * fr.ty;
     rho = known / (1.0 - un);
   }
+  if (node.equilibrium && node.given_density) {
+    const double ux = un * fr.nx, uy = un * fr.ny;
+    for (int k = 0; k < d2q9::kQ; ++k) f[k] = d2q9::equilibrium_shifted(k, rho, ux, uy);
+    return true;
+  }
   const double half_diff = 0.5 * (f[t] - f[mt]);
   f[n] = f[mn] + (2.0 / 3.0) * rho * un;
   f[n_plus_t] = f[mn_mt] - half_diff + rho * un / 6.0 + 0.5 * rho * ut;
   f[n_minus_t] = f[mn_pt] + half_diff + rho * un / 6.0 - 0.5 * rho * ut;
+  return false;
 }
 
 }  // namespace bplbm::lbm

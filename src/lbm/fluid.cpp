@@ -19,9 +19,12 @@ ConstPlanes as_const(const Planes& p) {
 
 const char* collision_name(const CollisionModel& model) {
   switch (model.index()) {
-    case 0: return "bgk";
-    case 1: return "trt";
-    default: return "mrt";
+    case 0:
+      return "bgk";
+    case 1:
+      return "trt";
+    default:
+      return "mrt";
   }
 }
 
@@ -81,8 +84,7 @@ void Fluid::stream_collide() {
           for (const ZouHeNode& node : boundaries_.zou_he_nodes()) {
             double f[d2q9::kQ];
             pull(src, node.cell, g.stride, f);
-            BoundaryConditions::reconstruct(node, f);
-            op.template collide<kForced>(f, fx, fy);
+            if (!BoundaryConditions::reconstruct(node, f)) op.template collide<kForced>(f, fx, fy);
             for (int k = 0; k < d2q9::kQ; ++k) dst[k][node.cell] = f[k];
           }
         };
@@ -100,8 +102,13 @@ void Fluid::stream_collide() {
               jy += d2q9::kEy[k] * f[k];
             }
             const double rho = 1.0 + drho;
-            const double ux = (jx + (kForced ? 0.5 * fx : 0.0)) / rho, uy = (jy + (kForced ? 0.5 * fy : 0.0)) / rho;
-            op.template collide<kForced>(fluid, fx, fy);
+            const double ux = (jx + (kForced ? 0.5 * fx : 0.0)) / rho,
+                         uy = (jy + (kForced ? 0.5 * fy : 0.0)) / rho;
+            // A wholly solid cell (weights adding up to 1) gives the fluid collision no share: skip it
+            // (SPEC §7: no full collision in covered interiors; the result is the same bit for bit).
+            double total = 0.0;
+            for (int s = 0; s < cell.slots; ++s) total += cell.slot[s].weight;
+            if (total != 1.0) op.template collide<kForced>(fluid, fx, fy);
             partially_saturated_collide(f, fluid, rho, ux, uy, cell);
             for (int k = 0; k < d2q9::kQ; ++k) dst[k][cell.cell] = f[k];
           }
@@ -119,7 +126,8 @@ void Fluid::stream_collide() {
       params_.collision);
   if (!sponge_.cells.empty()) {
     double feq[d2q9::kQ];
-    for (int k = 0; k < d2q9::kQ; ++k) feq[k] = d2q9::equilibrium_shifted(k, sponge_.rho, sponge_.ux, sponge_.uy);
+    for (int k = 0; k < d2q9::kQ; ++k)
+      feq[k] = d2q9::equilibrium_shifted(k, sponge_.rho, sponge_.ux, sponge_.uy);
     for (const Sponge::Cell& c : sponge_.cells) {
       for (int k = 0; k < d2q9::kQ; ++k) dst[k][c.cell] -= c.strength * (dst[k][c.cell] - feq[k]);
     }
@@ -132,7 +140,8 @@ void Fluid::set_solid_cells(std::vector<SolidCell> cells) {
   for (const SolidCell& cell : cells) {
     const std::int64_t j = g.row(cell.cell), i = g.column(cell.cell);
     const std::int32_t type = boundaries_.cell_type(i, j);
-    if (type == 2 || type == 3) throw std::invalid_argument("Fluid: a cell covered by a solid is a Zou-He node");
+    if (type == 2 || type == 3)
+      throw std::invalid_argument("Fluid: a cell covered by a solid is a Zou-He node");
   }
   solid_cells_ = std::move(cells);
 }

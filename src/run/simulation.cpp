@@ -320,7 +320,21 @@ void Simulation::write_summary(const std::string& status, int exit_code, const s
   const std::vector<double> stage = timers_.max_over(comm);
   int ranks = 1;
   MPI_Comm_size(comm, &ranks);
+  // Load balance (SPEC §8): the work of this rank is the time of its local compute stages (no
+  // communication inside): collide_stream, boundary and the coverage of moving solids.
+  double work = 0.0;
+  for (std::size_t s = 0; s < timers_.names().size(); ++s) {
+    const std::string& n = timers_.names()[s];
+    if (n == "collide_stream" || n == "boundary" || n == "coupling_cover" || n == "coupling")
+      work += timers_.seconds(static_cast<int>(s));
+  }
+  double work_max = 0.0, work_sum = 0.0;
+  MPI_Allreduce(&work, &work_max, 1, MPI_DOUBLE, MPI_MAX, comm);
+  MPI_Allreduce(&work, &work_sum, 1, MPI_DOUBLE, MPI_SUM, comm);
   if (!core::is_root()) return;
+  summary_.set("work_max_s", work_max);
+  summary_.set("work_mean_s", work_sum / ranks);
+  summary_.set("load_imbalance", work_sum > 0.0 ? work_max / (work_sum / ranks) : 1.0);
   const auto& d = fluid_.decomposition();
   const std::int64_t cells = d.nx() * d.ny();
   const std::int64_t steps = step_ - start_step_;

@@ -17,12 +17,58 @@ using core::Config;
 using core::format;
 
 CoupledSetup read_coupled(const Config& cfg, const core::Units& units, double tau, double length_x,
-                          double length_y) {
+                          double length_y, const lbm::SideSpecs& sides) {
   CoupledSetup s;
-  // The DEM's walls on the lattice's wall sides (all four: moving discs cross no periodic or open side yet).
-  const std::vector<dem::Wall> walls = {
-      dem::Wall::line({0.0, 0.0}, {1.0, 0.0}), dem::Wall::line({length_x, 0.0}, {-1.0, 0.0}),
-      dem::Wall::line({0.0, 0.0}, {0.0, 1.0}), dem::Wall::line({0.0, length_y}, {0.0, -1.0})};
+  // The DEM's walls: a box on the lattice's sides (all four: moving discs cross no periodic side), or
+  // walls.box inside the domain; the outlet side has a gap along its open segment.
+  double b[4] = {0.0, 0.0, length_x, length_y};
+  if (cfg.given("walls.box")) {
+    const std::vector<double> v = cfg.real_list("walls.box");
+    if (v.size() != 4) cfg.fail("walls.box", "must have 4 entries [x_min, y_min, x_max, y_max]");
+    if (!(v[0] >= 0.0 && v[1] >= 0.0 && v[2] <= length_x && v[3] <= length_y && v[2] > v[0] && v[3] > v[1]))
+      cfg.fail("walls.box", format("must lie inside the domain [0, 0, %g, %g] with x_min < x_max and y_min < "
+                                   "y_max",
+                                   length_x, length_y));
+    for (int k = 0; k < 4; ++k) b[k] = v[k];
+  }
+  const std::string outlet = cfg.string("coupling.outlet");
+  int outlet_side = -1;
+  for (int k = 0; k < 4; ++k)
+    if (outlet == lbm::side_name(static_cast<lbm::Side>(k))) outlet_side = k;
+  std::vector<dem::Wall> walls;
+  const dem::Vec2 corner[4][2] = {{{b[0], b[1]}, {b[0], b[3]}},   // left: bottom to top
+                                  {{b[2], b[1]}, {b[2], b[3]}},   // right
+                                  {{b[0], b[1]}, {b[2], b[1]}},   // bottom: left to right
+                                  {{b[0], b[3]}, {b[2], b[3]}}};  // top
+  const dem::Vec2 normal[4] = {{1.0, 0.0}, {-1.0, 0.0}, {0.0, 1.0}, {0.0, -1.0}};
+  for (int k = 0; k < 4; ++k) {
+    if (k != outlet_side) {
+      walls.push_back(dem::Wall::line(corner[k][0], normal[k]));
+      continue;
+    }
+    const lbm::SideSpec& sp = sides[k];
+    if (sp.type == lbm::SideType::kWall || sp.type == lbm::SideType::kPeriodic)
+      cfg.fail("coupling.outlet", format("the %s side has no open segment (boundary.%s.type is %s)",
+                                         outlet.c_str(), outlet.c_str(), lbm::side_type_name(sp.type)));
+    const double g0 = static_cast<double>(sp.segment_begin) * units.h,
+                 g1 = static_cast<double>(sp.segment_end) * units.h;
+    const bool vertical = k < 2;
+    const double lo = vertical ? b[1] : b[0], hi = vertical ? b[3] : b[2];
+    auto at = [&](double t) {
+      return vertical ? dem::Vec2{corner[k][0].x, t} : dem::Vec2{t, corner[k][0].y};
+    };
+    if (g0 > lo) walls.push_back(dem::Wall::segment(at(lo), at(std::min(g0, hi))));
+    if (g1 < hi) walls.push_back(dem::Wall::segment(at(std::max(g1, lo)), at(hi)));
+    const double side_at = k == 0 ? 0.0 : k == 1 ? length_x : k == 2 ? 0.0 : length_y;
+    s.outlet.active = true;
+    s.outlet.a = vertical ? dem::Vec2{side_at, g0} : dem::Vec2{g0, side_at};
+    s.outlet.b = vertical ? dem::Vec2{side_at, g1} : dem::Vec2{g1, side_at};
+    s.outlet.margin = 1.5 * units.h;
+    s.derived.push_back(
+        format("particle outlet: the %s side's open segment from %g to %g m (DEM wall gap); a "
+               "particle within 1.5 cells of it (hydraulic radius) is removed",
+               outlet.c_str(), g0, g1));
+  }
   s.dem = build_dem_system(cfg, &walls, cfg.real("fluid.density"));
   const dem::ParticleStore& p = s.dem.system->particles();
   const double ratio = cfg.real("coupling.hydraulic_radius_ratio");
@@ -32,9 +78,9 @@ CoupledSetup read_coupled(const Config& cfg, const core::Units& units, double ta
   const double allowed = cfg.real("dem.max_overlap");
   const char* key = cfg.string("particles.generator") == "list" ? "particles.x" : "particles.generator";
   for (std::size_t i = 0; i < p.size(); ++i) {
-    const double gap = std::min({p.x[i], length_x - p.x[i], p.y[i], length_y - p.y[i]});
+    const double gap = std::min({p.x[i] - b[0], b[2] - p.x[i], p.y[i] - b[1], b[3] - p.y[i]});
     if (gap <= 0.0 || p.radius[i] - gap > allowed * p.radius[i]) {
-      cfg.fail(key, format("particle %lld (centre %g, %g m, radius %g m) does not lie inside the domain "
+      cfg.fail(key, format("particle %lld (centre %g, %g m, radius %g m) does not lie inside the DEM walls "
                            "(overlap with a side above dem.max_overlap = %g of its radius)",
                            static_cast<long long>(p.id[i]), p.x[i], p.y[i], p.radius[i], allowed));
     }
@@ -44,8 +90,9 @@ CoupledSetup read_coupled(const Config& cfg, const core::Units& units, double ta
   s.params.weighting = coupling::weighting_from_name(cfg.string("coupling.weighting"));
   s.params.tau = tau;
   s.params.max_overlap_ratio = allowed;
+  s.params.cover_tolerance = cfg.real("coupling.cover_tolerance");
   s.params.substeps = static_cast<int>(std::max(1.0, std::ceil(units.dt / s.dem.dt - 1e-9)));
-  s.derived = s.dem.derived;
+  s.derived.insert(s.derived.begin(), s.dem.derived.begin(), s.dem.derived.end());
   s.warnings = s.dem.warnings;
   s.derived.push_back(format(
       "coupled DEM: %d sub-steps per lattice step, dt_dem = %.6g s (%.4g of critical); "
@@ -63,6 +110,7 @@ CoupledSetup read_coupled(const Config& cfg, const core::Units& units, double ta
 CoupledParticles install_particles(const Config& cfg, CoupledSetup setup, lbm::Fluid& fluid,
                                    const core::Units& units) {
   CoupledParticles cp;
+  write_prepared_sample(setup.dem, fluid.decomposition().comm());
   cp.system = std::shared_ptr<dem::DemSystem>(std::move(setup.dem.system));
   int bad = 0;
   try {
@@ -78,6 +126,34 @@ CoupledParticles install_particles(const Config& cfg, CoupledSetup setup, lbm::F
                        [c](std::int64_t step, double) { c->cover_checked(step); }});
   cp.stages.push_back({"coupling_dem", run::StepStage::When::kAfterStep,
                        [c](std::int64_t step, double) { c->exchange_and_advance(step); }});
+  // A restart may bring fewer particles than the scene was built with (the outlet removed some).
+  cp.stages.push_back({"coupling_restart", run::StepStage::When::kAfterRestart,
+                       [c](std::int64_t, double) { c->particles_changed(); }});
+  if (setup.outlet.active) {
+    const Outlet o = setup.outlet;
+    const double ratio = setup.params.hydraulic_radius_ratio;
+    auto log = std::make_shared<OutletLog>();
+    cp.outlet = log;
+    const std::shared_ptr<dem::DemSystem> sys = cp.system;
+    cp.stages.push_back({"particle_outlet", run::StepStage::When::kAfterStep, [=](std::int64_t, double) {
+                           log->last_ids.clear();
+                           log->last_masses.clear();
+                           const dem::ParticleStore& p = sys->particles();
+                           const dem::Vec2 e = o.b - o.a;
+                           for (std::size_t i = 0; i < p.size(); ++i) {
+                             const dem::Vec2 x{p.x[i], p.y[i]};
+                             const double t = std::clamp(dem::dot(x - o.a, e) / dem::norm2(e), 0.0, 1.0);
+                             if (dem::norm(x - (o.a + t * e)) < ratio * p.radius[i] + o.margin) {
+                               log->last_ids.push_back(p.id[i]);
+                               log->last_masses.push_back(p.mass[i]);
+                             }
+                           }
+                           if (log->last_ids.empty()) return;
+                           sys->remove_particles(log->last_ids);
+                           log->removed += static_cast<std::int64_t>(log->last_ids.size());
+                           c->particles_changed();
+                         }});
+  }
   cp.state = run::dem_state_part(cp.system);
   // Particles with every field output (same step numbers), bond_breaks.csv kept current.
   auto output = std::make_shared<run::ParticleOutput>(cfg.string("output.dir"));

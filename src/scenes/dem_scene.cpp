@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <limits>
 #include <memory>
 #include <numbers>
@@ -12,7 +13,9 @@
 #include "bplbm/core/error.hpp"
 #include "bplbm/core/log.hpp"
 #include "bplbm/dem/packing.hpp"
+#include "bplbm/dem/preparation.hpp"
 #include "bplbm/io/array_group.hpp"
+#include "bplbm/io/checkpoint.hpp"
 #include "bplbm/run/dem_state_io.hpp"
 #include "bplbm/scenes/schema.hpp"
 
@@ -162,7 +165,128 @@ run::DemAnalysis tension_analysis(const Config& cfg, const dem::DemSystem& syste
   return a;
 }
 
+/// Area of the rectangle [x0, x1] x [y0, y1] outside the circle (cx, cy, r) (midpoint rule, 4000 strips).
+double area_outside_circle(double x0, double y0, double x1, double y1, double cx, double cy, double r) {
+  const int n = 4000;
+  const double w = (x1 - x0) / n;
+  double inside = 0.0;
+  for (int k = 0; k < n; ++k) {
+    const double x = x0 + (k + 0.5) * w, dx = x - cx;
+    if (std::abs(dx) >= r) continue;
+    const double half = std::sqrt(r * r - dx * dx);
+    inside += w * std::max(0.0, std::min(y1, cy + half) - std::max(y0, cy - half));
+  }
+  return (x1 - x0) * (y1 - y0) - inside;
+}
+
+/// preparation.type = consolidate (SPEC §6.4) on the just-built `sys` (no bonds yet): a copy with the
+/// preparation's damping and the cavity constraint is consolidated, bonded, released and settled; `sys`
+/// then takes its particles, bonds and contact histories, and starts at t = 0 with no breaks recorded.
+void prepare_in_place(const Config& cfg, const dem::DemParams& params, const std::vector<dem::Wall>& walls,
+                      const dem::HexPackingParams& hex, double dt, dem::DemSystem& sys, DemSystemBuild& out) {
+  dem::DemParams prep_params = params;
+  prep_params.motion.damping = cfg.real("preparation.damping");
+  prep_params.motion.gravity = {};
+  dem::DemSystem prep(prep_params);
+  prep.particles().reserve(sys.particles().size());
+  const dem::ParticleStore& p = sys.particles();
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    prep.particles().add(dem::DiscSpec{p.id[i], p.x[i], p.y[i], p.radius[i], cfg.real("particles.density"),
+                                       0.0, 0.0, 0.0, 0.0, p.flags[i]});
+  }
+  for (const dem::Wall& w : walls) prep.add_wall(w);
+  prep.add_wall(dem::Wall::circle({hex.hole_x, hex.hole_y}, hex.hole_radius));
+  // The sample's area: the walls' box (the particle region where the walls are not a box) minus the cavity.
+  double bx0 = hex.x_min, by0 = hex.y_min, bx1 = hex.x_max, by1 = hex.y_max;
+  for (const dem::Wall& w : walls) {
+    if (w.kind != dem::Wall::Kind::kLine) continue;
+    if (w.normal.x > 0.5) bx0 = w.p0.x;
+    if (w.normal.x < -0.5) bx1 = w.p0.x;
+    if (w.normal.y > 0.5) by0 = w.p0.y;
+    if (w.normal.y < -0.5) by1 = w.p0.y;
+  }
+  dem::PreparationParams pp;
+  pp.confining_stress = cfg.real("preparation.confining_stress");
+  pp.area = area_outside_circle(bx0, by0, bx1, by1, hex.hole_x, hex.hole_y, hex.hole_radius);
+  auto steps = [&](const char* key) {
+    return static_cast<std::int64_t>(std::ceil(cfg.real(key) / dt - 1e-9));
+  };
+  pp.consolidation_steps = steps("preparation.consolidation_time");
+  pp.shrink_steps = steps("preparation.shrink_time");
+  pp.settle_steps = steps("preparation.settle_time");
+  if (params.bond) {
+    pp.bond_tolerance = cfg.real("bond.tolerance");
+    pp.bond_rest_at_current = cfg.string("bond.rest_state") == "initial";
+  }
+  pp.bond_after_settling = cfg.string("preparation.bond_after") == "settling";
+  pp.cavity_wall = walls.size();
+  pp.dt = dt;
+  dem::PreparationReport rep;
+  try {
+    rep = dem::prepare_sample(prep, pp);
+  } catch (const std::runtime_error& e) {
+    throw core::Error(core::ExitCode::kUnstable, cfg.filename() + ": preparation.type: " + e.what());
+  }
+  // The sample into the scene's system: its walls are the scene's (the constraint is gone).
+  dem::DemState s = prep.state();
+  std::erase_if(s.wall_contacts,
+                [&](const dem::WallContact& c) { return c.wall >= static_cast<std::int32_t>(walls.size()); });
+  for (std::size_t i = 0; i < s.id.size(); ++i) {
+    s.fx_ext[i] = s.fy_ext[i] = s.torque_ext[i] = 0.0;
+  }
+  s.breaks.clear();
+  s.step = 0;
+  s.time = 0.0;
+  sys.restore(s, false);
+  out.sample = sys.state();
+  out.sample_file = cfg.string("preparation.sample_file");
+  if (out.sample_file.empty()) out.sample_file = cfg.string("output.dir") + "/sample.h5";
+  const double overlap_limit = 0.005;
+  out.derived.push_back(
+      format("preparation: consolidated over %lld steps to a mean stress of %.4g Pa (target %.4g Pa, area "
+             "%.5g m^2): "
+             "radii scaled by %.6f, mean overlap %.3g %% of the smaller radius (max %.3g %%)",
+             static_cast<long long>(pp.consolidation_steps), rep.stress_reached, pp.confining_stress, pp.area,
+             rep.radius_scale, 100.0 * rep.mean_overlap, 100.0 * rep.max_overlap));
+  out.derived.push_back(format(
+      "preparation: %zu bonds (%s); constraint shrunk over %lld steps, settled over %lld: %zu bonds broke, "
+      "mean "
+      "stress then %.4g Pa, largest displacement %.3g m, largest speed %.3g m/s, unloading shrink %.3g m; "
+      "sample -> %s",
+      rep.bonds, pp.bond_after_settling ? "made after settling" : "made after consolidation",
+      static_cast<long long>(pp.shrink_steps), static_cast<long long>(pp.settle_steps), rep.bonds_broken,
+      rep.final_stress, rep.max_displacement, rep.max_speed, rep.unload_shrink, out.sample_file.c_str()));
+  if (std::abs(rep.stress_reached - pp.confining_stress) > 0.05 * pp.confining_stress)
+    out.warnings.push_back(
+        format("preparation: the mean stress %.4g Pa is more than 5 %% off the target %.4g Pa "
+               "(a longer preparation.consolidation_time)",
+               rep.stress_reached, pp.confining_stress));
+  if (rep.mean_overlap > overlap_limit)
+    out.warnings.push_back(
+        format("preparation: mean overlap %.3g %% of the radius exceeds 0.5 %% (SPEC §6.4): "
+               "a lower preparation.confining_stress",
+               100.0 * rep.mean_overlap));
+}
+
 }  // namespace
+
+void write_prepared_sample(const DemSystemBuild& build, MPI_Comm comm) {
+  if (!build.sample) return;
+  int rank = 0;
+  MPI_Comm_rank(comm, &rank);
+  std::string message;
+  if (rank == 0) {
+    try {
+      const std::filesystem::path path(build.sample_file);
+      if (path.has_parent_path()) std::filesystem::create_directories(path.parent_path());
+      io::create_attribute_file(build.sample_file, {{"kind", "bplbm prepared sample"}}, io::ArrayGroup{});
+      io::write_array_group(build.sample_file, "dem", run::dem_state_group(*build.sample));
+    } catch (const std::exception& e) {
+      message = e.what();
+    }
+  }
+  io::share_root_outcome(comm, message);
+}
 
 DemSystemBuild build_dem_system(const Config& cfg, const std::vector<dem::Wall>* given_walls,
                                 double fluid_density) {
@@ -179,8 +303,8 @@ DemSystemBuild build_dem_system(const Config& cfg, const std::vector<dem::Wall>*
   const std::string bond_name = cfg.string("bond.model");
   if (bond_name == "none") {
     for (const char* key :
-         {"bond.k_n", "bond.k_t", "bond.tensile_strength", "bond.shear_strength", "bond.softening_ratio",
-          "bond.damping_ratio", "bond.tolerance", "bond.rest_state"})
+         {"bond.k_n", "bond.k_t", "bond.tensile_strength", "bond.shear_strength", "bond.shear_friction",
+          "bond.softening_ratio", "bond.damping_ratio", "bond.tolerance", "bond.rest_state"})
       cfg.explain_unused(key, "bond.model is 'none'");
   } else {
     dem::BondParams b;
@@ -189,6 +313,7 @@ DemSystemBuild build_dem_system(const Config& cfg, const std::vector<dem::Wall>*
     b.k_t = cfg.real("bond.k_t");
     b.tensile_strength = cfg.real("bond.tensile_strength");
     if (cfg.given("bond.shear_strength")) b.shear_strength = cfg.real("bond.shear_strength");
+    b.shear_friction = cfg.real("bond.shear_friction");
     b.softening_ratio = cfg.real("bond.softening_ratio");
     b.damping_ratio = cfg.real("bond.damping_ratio");
     params.bond = b;
@@ -224,6 +349,21 @@ DemSystemBuild build_dem_system(const Config& cfg, const std::vector<dem::Wall>*
   if (keep_file_bonds && bond_name != "none") {
     for (const char* key : {"bond.tolerance", "bond.rest_state"})
       cfg.explain_unused(key, "particles.file_bonds is 'keep' (the bonds come from particles.file)");
+  }
+  const bool prepare = cfg.string("preparation.type") == "consolidate";
+  if (!prepare) {
+    for (const char* key : {"preparation.confining_stress", "preparation.damping",
+                            "preparation.consolidation_time", "preparation.shrink_time",
+                            "preparation.settle_time", "preparation.sample_file", "preparation.bond_after"})
+      cfg.explain_unused(key, "preparation.type is 'none'");
+  } else {
+    if (generator != "hex-lattice")
+      cfg.fail("preparation.type",
+               "a preparation starts from a generated packing (particles.generator = "
+               "\"hex-lattice\"); a prepared sample is read with \"checkpoint\"");
+    if (!cfg.given("particles.hole"))
+      cfg.fail("preparation.type",
+               "the preparation holds the cavity particles.hole open: give particles.hole");
   }
   std::vector<dem::DiscSpec> discs;
   std::optional<dem::DemState> sample;  // generator checkpoint: the file's state
@@ -392,8 +532,11 @@ DemSystemBuild build_dem_system(const Config& cfg, const std::vector<dem::Wall>*
       s.wall_contacts.clear();
       sys.restore(s, false);
     }
-    if (params.bond && !keep_file_bonds)
+    if (prepare) {
+      prepare_in_place(cfg, params, walls, hex, dt, sys, out);
+    } else if (params.bond && !keep_file_bonds) {
       sys.create_bonds(cfg.real("bond.tolerance"), cfg.string("bond.rest_state") == "initial");
+    }
   } catch (const std::invalid_argument& e) {
     throw core::InputError(cfg.filename() + ": " + e.what());
   }
@@ -441,16 +584,18 @@ DemSystemBuild build_dem_system(const Config& cfg, const std::vector<dem::Wall>*
 }
 
 DemScene build_dem_scene(const Config& cfg, MPI_Comm comm) {
-  (void)comm;  // replicated: every rank builds the same system
+  // Replicated: every rank builds the same system (rank 0 writes a prepared sample).
   DemScene scene;
   static constexpr const char* kFluidSections[] = {"domain.", "fluid.",   "time.",      "boundary.",
                                                    "sponge.", "initial.", "obstacles.", "coupling."};
   detail::explain_unused_sections(cfg, input_schema(), kFluidSections, "scene.type is 'dem'");
   for (const char* key : {"run.max_lattice_velocity", "analysis.reference_velocity", "analysis.probe_front_x",
-                          "analysis.probe_front_y", "analysis.probe_back_x", "analysis.probe_back_y"}) {
+                          "analysis.probe_front_y", "analysis.probe_back_x", "analysis.probe_back_y",
+                          "analysis.cavity", "analysis.probe_a", "analysis.probe_b"}) {
     cfg.explain_unused(key, "scene.type is 'dem' (no lattice)");
   }
   DemSystemBuild built = build_dem_system(cfg, nullptr, 0.0);
+  write_prepared_sample(built, comm);
   scene.system = std::move(built.system);
   scene.control = built.control;
   const dem::DemSystem& sys = *scene.system;

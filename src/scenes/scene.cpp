@@ -13,6 +13,7 @@
 #include "bplbm/scenes/coupled.hpp"
 #include "bplbm/scenes/obstacles.hpp"
 #include "bplbm/scenes/schema.hpp"
+#include "bplbm/scenes/wellbore.hpp"
 
 namespace bplbm::scenes {
 namespace {
@@ -53,8 +54,8 @@ SideInput read_side(const Config& cfg, lbm::Side side, const Geometry& geo, cons
   SideInput in;
   in.spec.type = side_type(type_name);
   const std::string reason = p + "type is '" + type_name + "'";
-  for (const char* key :
-       {"pressure", "pressure_schedule", "velocity_x", "velocity_y", "velocity_max", "from", "to"}) {
+  for (const char* key : {"pressure", "pressure_schedule", "pressure_scheme", "velocity_x", "velocity_y",
+                          "velocity_max", "from", "to"}) {
     cfg.explain_unused(p + key, reason);
   }
   const bool open = in.spec.type != lbm::SideType::kPeriodic && in.spec.type != lbm::SideType::kWall;
@@ -75,6 +76,8 @@ SideInput read_side(const Config& cfg, lbm::Side side, const Geometry& geo, cons
     cfg.fail(p + "to", format("the segment [%g, %g] m contains no cell centre (h = %g m)", from, to, geo.h));
   }
 
+  if (in.spec.type == lbm::SideType::kPressure)
+    in.spec.equilibrium = cfg.string(p + "pressure_scheme") == "equilibrium";
   switch (in.spec.type) {
     case lbm::SideType::kPressure:
       if (cfg.given(p + "pressure_schedule")) {
@@ -144,6 +147,18 @@ double max_all(double v, MPI_Comm comm) {
   return r;
 }
 
+/// The pressure [Pa] a scheduled side holds over the step starting at t: stage k = floor(t / interval)
+/// (the last kept), reached linearly over `ramp` [s] from the stage before (gauge 0 before the first).
+double held_pressure(const std::vector<double>& pascals, double interval, double ramp, double t) {
+  const double k = std::floor(t / interval * (1.0 + 1e-12));
+  const std::size_t stage =
+      static_cast<std::size_t>(std::min<double>(k, static_cast<double>(pascals.size() - 1)));
+  const double into = t - static_cast<double>(stage) * interval;
+  if (ramp <= 0.0 || into >= ramp || static_cast<double>(stage) < k) return pascals[stage];
+  const double before = stage == 0 ? 0.0 : pascals[stage - 1];
+  return before + (pascals[stage] - before) * std::max(0.0, into) / ramp;
+}
+
 }  // namespace
 
 Scene build_scene(const Config& cfg, MPI_Comm comm) {
@@ -152,12 +167,13 @@ Scene build_scene(const Config& cfg, MPI_Comm comm) {
   // because DEM scenes have no lattice), all reported at once.
   // Coupled scenes (moving particles) read the DEM's sections too, and take the DEM walls from the sides.
   const bool coupled = cfg.string("scene.type") == "coupled";
-  static constexpr const char* kDemSections[] = {"particles.", "contact.", "bond.", "dem.", "walls."};
-  static constexpr const char* kWallSections[] = {"walls."};
+  static constexpr const char* kDemSections[] = {"particles.", "contact.", "bond.",
+                                                 "dem.",       "walls.",   "preparation."};
   if (coupled) {
-    detail::explain_unused_sections(
-        cfg, input_schema(), kWallSections,
-        "scene.type is 'coupled' (the DEM walls lie on the lattice's wall sides)");
+    for (const char* key : {"walls.cavity", "walls.cavity_shrink"})
+      cfg.explain_unused(key,
+                         "scene.type is 'coupled' (a cavity constraint belongs to the preparation, "
+                         "preparation.type = \"consolidate\")");
   } else {
     detail::explain_unused_sections(cfg, input_schema(), kDemSections, "scene.type is 'fluid'");
   }
@@ -289,7 +305,11 @@ Scene build_scene(const Config& cfg, MPI_Comm comm) {
   }
 
   // Channel estimates for the Mach number: Poiseuille peak between walls, driven by force or pressure.
-  if (walls_y) {
+  // With moving particles the pores set the speed: the free-jet (Bernoulli) speed of the largest pressure
+  // difference bounds it instead.
+  if (coupled) {
+    expected_speed = std::max(expected_speed, std::sqrt(2.0 * max_dp / rho0));
+  } else if (walls_y) {
     expected_speed = std::max(expected_speed, std::abs(ax) * geo.ly * geo.ly / (8.0 * nu));
     double dp = 0.0;
     for (double pl : side_in[0].pressures())
@@ -313,8 +333,10 @@ Scene build_scene(const Config& cfg, MPI_Comm comm) {
                  "coupled scenes have no periodic sides (the DEM's walls lie on all four sides)");
       }
     }
-    coupled_setup = read_coupled(cfg, units, tau, geo.lx, geo.ly);
+    coupled_setup = read_coupled(cfg, units, tau, geo.lx, geo.ly, sides);
   } else {
+    cfg.explain_unused("coupling.outlet", "scene.type is 'fluid' (no particles)");
+    cfg.explain_unused("coupling.cover_tolerance", "scene.type is 'fluid' (no particles)");
     cfg.explain_unused("coupling.hydraulic_radius_ratio",
                        "scene.type is 'fluid' (obstacles have their own ratio)");
     obstacles = read_obstacles(cfg, units, geo.lx, geo.ly, static_cast<double>(rs.end_step) * dt);
@@ -326,6 +348,16 @@ Scene build_scene(const Config& cfg, MPI_Comm comm) {
                             "analysis.probe_back_x", "analysis.probe_back_y"}) {
       cfg.explain_unused(key, "analysis.type is '" + analysis + "'");
     }
+  }
+  if (analysis == "wellbore" && !coupled) {
+    cfg.fail("analysis.type", "'wellbore' is an analysis of coupled scenes (scene.type = \"coupled\")");
+  }
+  WellboreInput wellbore_in;
+  if (analysis != "wellbore") {
+    for (const char* key : {"analysis.cavity", "analysis.probe_a", "analysis.probe_b"})
+      cfg.explain_unused(key, "analysis.type is '" + analysis + "'");
+  } else {
+    wellbore_in = read_wellbore_input(cfg);
   }
   if (analysis == "settling" && !coupled) {
     cfg.fail("analysis.type", "'settling' is an analysis of coupled scenes (scene.type = \"coupled\")");
@@ -458,14 +490,18 @@ Scene build_scene(const Config& cfg, MPI_Comm comm) {
   }
 
   // Pressure schedules (installed once the fluid exists, below).
-  double schedule_interval = 0.0;
+  double schedule_interval = 0.0, schedule_ramp = 0.0;
   {
     bool any_schedule = false;
     for (const SideInput& s : side_in) any_schedule = any_schedule || !s.schedule_pa.empty();
     if (!any_schedule) {
       cfg.explain_unused("boundary.schedule_interval", "no boundary.<side>.pressure_schedule is given");
+      cfg.explain_unused("boundary.schedule_ramp", "no boundary.<side>.pressure_schedule is given");
     } else {
       schedule_interval = cfg.real("boundary.schedule_interval");
+      schedule_ramp = cfg.real("boundary.schedule_ramp");
+      if (schedule_ramp >= schedule_interval)
+        cfg.fail("boundary.schedule_ramp", "must be shorter than boundary.schedule_interval");
     }
   }
   const double ramp_time = cfg.real("boundary.ramp_time");
@@ -587,6 +623,27 @@ Scene build_scene(const Config& cfg, MPI_Comm comm) {
     scene.stages.insert(scene.stages.end(), particles.stages.begin(), particles.stages.end());
     scene.state.push_back(particles.state);
     if (analysis == "settling") scene.analysis = settling_analysis(cfg, particles, scene.stages, scene.state);
+    if (analysis == "wellbore") {
+      // The left minus the right side's pressure at time t (a side without pressure holds 0), and the
+      // steps the longest schedule needs.
+      const double interval = schedule_interval, ramp = schedule_ramp;
+      auto side_pressure = [=](int s, double t) {
+        if (sides[s].type != lbm::SideType::kPressure) return 0.0;
+        if (side_in[s].schedule_pa.empty()) return side_in[s].pressure_pa;
+        return held_pressure(side_in[s].schedule_pa, interval, ramp, t);
+      };
+      std::size_t stages = 0;
+      for (const SideInput& si : side_in) stages = std::max(stages, si.schedule_pa.size());
+      const std::int64_t planned =
+          stages > 0 ? static_cast<std::int64_t>(std::llround(static_cast<double>(stages) * interval / dt))
+                     : rs.end_step;
+      scene.analysis = wellbore_analysis(
+          cfg, wellbore_in, particles, units,
+          [=](double t) { return side_pressure(0, t) - side_pressure(1, t); }, planned, scene.stages,
+          scene.state);
+      d.push_back(format("wellbore: the whole schedule needs %lld steps (t = %.6g s)",
+                         static_cast<long long>(planned), static_cast<double>(planned) * dt));
+    }
   }
   if (sponge_side != "none") {
     // Depth into the layer of each owned cell centre, from its inner edge; strength grows quadratically.
@@ -626,20 +683,19 @@ Scene build_scene(const Config& cfg, MPI_Comm comm) {
       d.push_back(format("pressure schedule %s: %s Pa, %.6g s (%lld steps) each", lbm::side_name(side),
                          list.c_str(), interval, static_cast<long long>(std::llround(interval / dt))));
     }
-    // Stage of time t, clamped to the last.
-    auto stage_of = [interval](double t, std::size_t n) {
-      const double k = std::floor(t / interval * (1.0 + 1e-12));
-      return static_cast<std::size_t>(std::min<double>(k, static_cast<double>(n - 1)));
-    };
+    if (schedule_ramp > 0.0)
+      d.push_back(format("pressure schedules: each change made linearly over %.6g s (%lld steps)",
+                         schedule_ramp, static_cast<long long>(std::llround(schedule_ramp / dt))));
     lbm::Fluid* fluid = scene.fluid.get();
-    auto current = std::make_shared<std::vector<std::size_t>>(pascals.size(), 0);
+    auto current = std::make_shared<std::vector<double>>(pascals.size(), std::nan(""));
+    const double ramp = schedule_ramp;
     scene.stages.push_back(
         {"pressure_schedule", run::StepStage::When::kBeforeStep, [=](std::int64_t, double t) {
            for (std::size_t k = 0; k < pascals.size(); ++k) {
-             const std::size_t stage = stage_of(t, pascals[k].size());
-             if (stage == (*current)[k]) continue;
-             (*current)[k] = stage;
-             fluid->set_side_density(sched_sides[k], units.density_from_gauge_pressure(pascals[k][stage]));
+             const double p = held_pressure(pascals[k], interval, ramp, t);
+             if (p == (*current)[k]) continue;
+             (*current)[k] = p;
+             fluid->set_side_density(sched_sides[k], units.density_from_gauge_pressure(p));
            }
          }});
     // The pressures held, as series columns after the scene's own (added once the analysis is chosen).
@@ -651,7 +707,7 @@ Scene build_scene(const Config& cfg, MPI_Comm comm) {
         std::vector<double> row = inner ? inner(f, t) : std::vector<double>{};
         for (std::size_t k = 0; k < pascals.size(); ++k) {
           // The pressure of the step just completed (started at t - dt).
-          row.push_back(pascals[k][stage_of(std::max(0.0, t - dt), pascals[k].size())]);
+          row.push_back(held_pressure(pascals[k], interval, ramp, std::max(0.0, t - dt)));
         }
         return row;
       };
@@ -681,7 +737,7 @@ void check_restart_compatible(const Config& cfg, const std::string& saved_config
     bool physics = false;
     for (const char* section :
          {"scene.", "domain.", "fluid.", "time.", "boundary.", "obstacles.", "coupling.", "sponge.",
-          "particles.", "contact.", "bond.", "dem.", "walls."}) {
+          "particles.", "contact.", "bond.", "dem.", "walls.", "preparation."}) {
       physics = physics || n.rfind(section, 0) == 0;
     }
     if (!physics) continue;
@@ -694,7 +750,7 @@ void check_restart_compatible(const Config& cfg, const std::string& saved_config
     throw core::InputError(
         "--restart: the checkpoint was written with other physics; a restart must keep "
         "[scene], [domain], [fluid], [time], [boundary.*], [obstacles], [coupling], [sponge], "
-        "[particles], [contact], [bond], [dem] and [walls] as they were:" +
+        "[particles], [contact], [bond], [dem], [walls] and [preparation] as they were:" +
         differences);
   }
 }

@@ -102,6 +102,45 @@ void add_dem_keys(core::Schema& s) {
       "free of stress",
       "2000", 0, 1e9));
 
+  // [preparation]
+  s.add(choice(
+      "preparation.type",
+      "hex-lattice: none, or consolidate (SPEC §6.4: radius expansion to preparation.confining_stress with "
+      "the cavity particles.hole held open by a circular constraint, walls fixed; then bonding (bond.*); "
+      "the constraint shrinks to nothing over shrink_time; the sample settles over settle_time without "
+      "it). The prepared sample is written to preparation.sample_file and the run starts from it at t = 0",
+      "\"none\"", {"none", "consolidate"}));
+  s.add(real("preparation.confining_stress", "Pa",
+             "consolidate: target mean stress -(sigma_xx + sigma_yy) / 2 of the elastic contact forces over "
+             "the sample's area (walls' box minus the half of the cavity inside it)",
+             "", 0, kInf, true));
+  s.add(real("preparation.damping", "N s/m",
+             "consolidate: global damping -c v on every disc while the sample is prepared (dissipates "
+             "the expansion's energy; the run itself uses dem.damping)",
+             "", 0, kInf));
+  s.add(real("preparation.consolidation_time", "s", "consolidate: duration of the radius expansion", "", 0,
+             kInf, true));
+  s.add(real("preparation.shrink_time", "s",
+             "consolidate: the constraint's radius goes linearly from particles.hole's radius to 0 over this "
+             "time, after bonding",
+             "", 0, kInf));
+  s.add(choice("preparation.bond_after",
+               "consolidate: when the bonds are made: consolidation (SPEC §6.4's order: bonded under stress, "
+               "then the constraint is released) or settling (at the end, on the released sample). With the "
+               "seed's bonds (F_bn / K_n^b = 0.25 um) nearly every bond made under stress breaks while the "
+               "sample unloads; see docs/wellbore.md",
+               "\"consolidation\"", {"consolidation", "settling"}));
+  s.add(real("preparation.settle_time", "s", "consolidate: settling without the constraint at the end", "", 0,
+             kInf));
+  {
+    KeySpec file{"preparation.sample_file", KeyType::kString, "",
+                 "consolidate: HDF5 file the prepared sample is written to (group dem, as in a checkpoint: "
+                 "start later runs from it with particles.generator = \"checkpoint\" and particles.file); "
+                 "empty: OUTPUT_DIR/sample.h5",
+                 "\"\""};
+    s.add(file);
+  }
+
   // [contact]
   s.add(choice("contact.model", "dem: contact law of unbonded pairs and particle-wall contacts (SPEC §5.2)",
                "", {"linear-spring-dashpot"}));
@@ -132,9 +171,13 @@ void add_dem_keys(core::Schema& s) {
              "critical normal bond force F_bn (seed: 5): delta_1 = -F_bn / K_n^b", "", 0, kInf, true));
   s.add(real(
       "bond.shear_strength", "N",
-      "critical shear force F_bt: the bond breaks in shear when K_t^b |s| > F_bt (a constant; the seed's "
-      "mu F_n^b is ill-defined in tension); not given: F_bn",
+      "critical shear force F_bt: the bond breaks in shear when K_t^b |s| > F_bt + bond.shear_friction x "
+      "max(0, F_n^b) (the seed's mu F_n^b alone is ill-defined in tension); not given: F_bn",
       "", 0, kInf, true));
+  s.add(real("bond.shear_friction", "-",
+             "mu_b: a compressed bond's shear strength grows by mu_b times its elastic normal force (the "
+             "seed's eq. 7 cap mu F_n^b, in compression); 0: the shear strength is F_bt alone",
+             "0.0", 0, kInf));
   s.add(real("bond.softening_ratio", "-",
              "delta_2 / delta_1: the bond softens linearly from delta_1 and breaks at "
              "delta_2 (1: brittle)",
@@ -182,10 +225,10 @@ void add_dem_keys(core::Schema& s) {
              true));
 
   // [walls]
-  s.add(
-      real_list("walls.box", "m",
-                "dem: [x_min, y_min, x_max, y_max]: four rigid one-sided walls at rest around the particles "
-                "(contact law as particle pairs, m* = m); not given: no walls"));
+  s.add(real_list("walls.box", "m",
+                  "[x_min, y_min, x_max, y_max]: four rigid one-sided walls at rest around the particles "
+                  "(contact law as particle pairs, m* = m); dem scenes, not given: no walls; coupled scenes, "
+                  "not given: the domain's sides (a box inside the domain keeps grains off open segments)"));
   s.add(real_list("walls.cavity", "m",
                   "dem: [x, y, R]: a circular wall that keeps the discs outside it (the wellbore cavity's "
                   "constraint while a sample is prepared); not given: none"));
@@ -204,8 +247,9 @@ core::Schema build() {
       "fluid: a lattice Boltzmann scene ([domain], [fluid], [boundary.*] ...); dem: particles only "
       "([particles], [contact], [bond], [dem], [walls]; no fluid keys); coupled: a fluid scene with "
       "moving particles ([particles], [contact], [bond], [dem] as in dem scenes, coupled both ways to "
-      "the lattice; the DEM's walls lie on the four sides whatever their fluid type, which may be wall, "
-      "pressure, velocity, parabolic or outflow but not periodic; no [obstacles], no [walls])",
+      "the lattice; the DEM's walls lie on the four sides (or walls.box inside the domain) whatever their "
+      "fluid type, which may be wall, pressure, velocity, parabolic or outflow but not periodic, with a gap "
+      "at coupling.outlet; [preparation] may consolidate the sample first; no [obstacles], no walls.cavity)",
       "\"fluid\"", {"fluid", "dem", "coupled"}));
 
   // [domain]
@@ -289,6 +333,13 @@ core::Schema build() {
                     "pressure side: gauge pressures held one after the other, each for "
                     "boundary.schedule_interval (stage k from t = k interval; the last is kept to the end); "
                     "replaces pressure"));
+    s.add(
+        choice(p + "pressure_scheme",
+               "pressure side: zou-he (Zou & He 1997: the unknown populations from the known ones, "
+               "exact density) or equilibrium (the node is set to the equilibrium of the prescribed density "
+               "and its Zou-He normal velocity every step: more dissipative, stable where strong outflow "
+               "jets at tau -> 1/2 make Zou-He blow up, e.g. a well segment)",
+               "\"zou-he\"", {"zou-he", "equilibrium"}));
     s.add(real(p + "velocity_x", "m/s", "x velocity of a velocity side", "", -kInf, kInf));
     s.add(real(p + "velocity_y", "m/s", "y velocity of a velocity side", "", -kInf, kInf));
     s.add(real(p + "velocity_max", "m/s", "peak inflow speed of a parabolic side", "", -kInf, kInf));
@@ -299,6 +350,11 @@ core::Schema build() {
     s.add(real(p + "to", "m", "end of the open segment along the side", "", 0, kInf));
   }
 
+  s.add(real("boundary.schedule_ramp", "s",
+             "pressure schedules: each change (also the first stage, from gauge 0) is made linearly over "
+             "this time from the stage's start instead of at once; a step change launches a pressure front "
+             "that loads grains far more than the steady flow (0: at once)",
+             "0.0", 0, kInf));
   s.add(real("boundary.schedule_interval", "s", "duration of each stage of the pressure schedules", "", 0,
              kInf, true));
   s.add(real(
@@ -374,6 +430,17 @@ core::Schema build() {
            "that packings leave pore channels open)",
            "1.0", 0, 1.0, true));
 
+  s.add(real("coupling.cover_tolerance", "cells",
+             "coupled scenes: a particle keeps the solid fractions of its cells while its centre has moved "
+             "less than this (per axis) since they were computed (SPEC §7: no recomputation for grains at "
+             "rest; the solid velocities are always current); 0: recomputed whenever it moves",
+             "0.0", 0, 1.0));
+  s.add(choice("coupling.outlet",
+               "coupled scenes: a side whose open segment lets particles out (the well): the DEM wall of "
+               "that side has a gap there, and a particle whose hydraulic disc comes within 1.5 cells of the "
+               "segment is removed (counted by analysis wellbore as eroded); none: closed DEM walls",
+               "\"none\"", {"none", "left", "right", "bottom", "top"}));
+
   // [analysis]
   s.add(choice(
       "analysis.type",
@@ -384,10 +451,13 @@ core::Schema build() {
       "0-1 pulled apart: peak_force_n, critical_bond_force_n, break_separation_m, delta2_m); coupled "
       "scenes: settling (particle 0: re_max = max rho_s |v| D / mu over every step, re_max_fluid_density "
       "= the same with rho_f, terminal_velocity_m_s = |v| there, time_re_max_s; the trajectory x, y, vx, "
-      "vy, omega, re and fluid force in series.csv)",
+      "vy, omega, re and fluid force in series.csv); wellbore (sand production, SPEC §6.4: erosion_ratio = "
+      "mass of the particles whose centre entered analysis.cavity or that left through coupling.outlet "
+      "/ initial formation mass, broken_bonds, first_break_time_s, fluid speed at analysis.probe_a and "
+      "probe_b, pressure_difference_pa = left - right pressure)",
       "\"none\"",
       {"none", "poiseuille", "channel", "taylor-green", "cylinder", "dem-collision", "bond-tension",
-       "settling"}));
+       "settling", "wellbore"}));
   s.add(real("analysis.reference_velocity", "m/s", "cylinder: velocity U in cd = 2 F_x / (rho U^2 D)", "", 0,
              kInf, true));
   s.add(real("analysis.probe_front_x", "m", "cylinder: front pressure probe x (delta_p = p_front - p_back)",
@@ -395,6 +465,10 @@ core::Schema build() {
   s.add(real("analysis.probe_front_y", "m", "cylinder: front pressure probe y", "", -kInf, kInf));
   s.add(real("analysis.probe_back_x", "m", "cylinder: back pressure probe x", "", -kInf, kInf));
   s.add(real("analysis.probe_back_y", "m", "cylinder: back pressure probe y", "", -kInf, kInf));
+  s.add(real_list("analysis.cavity", "m",
+                  "wellbore: [x, y, R] of the initial cavity: a particle whose centre enters it is eroded"));
+  s.add(real_list("analysis.probe_a", "m", "wellbore: [x, y] of probe A (in the cavity, on the axis)"));
+  s.add(real_list("analysis.probe_b", "m", "wellbore: [x, y] of probe B (at the cavity wall, on the axis)"));
   add_dem_keys(s);
   return s;
 }

@@ -15,6 +15,7 @@ import shutil
 import subprocess
 import sys
 import time
+import tomllib
 
 import h5py
 import numpy as np
@@ -397,6 +398,37 @@ def series(name):
     with open(path) as f:
         rows = list(csv.DictReader(f))
     return {k: np.array([float(r[k]) for r in rows]) for k in rows[0]}
+
+
+def check_wellbore_small():
+    """wellbore-small.cfg on 2 ranks (SPEC §6.4, issue 5 check 1): finishes in <= 300 s wall; the erosion ratio
+    is zero throughout the first stage, positive at the end and never decreases; broken_bonds > 0; the
+    series columns the issue names exist; tools/plot writes erosion.png, probes.png and one snapshot per
+    stage."""
+    code, s, _, wall = run(inp("wellbore-small.cfg"), "wellbore-small", ranks=2)
+    expect(code == 0 and s is not None and s["status"] == "ok", f"wellbore-small exits 0 ({wall:.0f} s)")
+    expect(wall <= 300.0, f"wall time {wall:.0f} s <= 300 s")
+    c = series("wellbore-small")
+    for key in ("time_s", "pressure_difference_pa", "erosion_ratio", "broken_bonds", "probe_a_speed_m_s",
+                "probe_b_speed_m_s"):
+        expect(key in c, f"series.csv has {key}")
+    with open(inp("wellbore-small.cfg"), "rb") as f:
+        interval = tomllib.load(f)["boundary"]["schedule_interval"]
+    first = c["time_s"] <= interval * (1.0 + 1e-9)
+    r = c["erosion_ratio"]
+    expect(np.all(r[first] == 0.0), f"erosion ratio zero in the first stage ({first.sum()} rows, max {r[first].max():.3g})")
+    expect(r[-1] > 0.0, f"erosion ratio at the end {r[-1]:.4g} > 0")
+    expect(np.all(np.diff(r) >= 0.0), "erosion ratio never decreases")
+    expect(s["broken_bonds"] > 0, f"broken_bonds {s['broken_bonds']} > 0")
+    expect(s["erosion_ratio"] == r[-1] or abs(s["erosion_ratio"] - r[-1]) <= 1e-12,
+           "summary erosion_ratio equals the last series row")
+    out = os.path.join(ARGS.work, "wellbore-small")
+    p = subprocess.run([os.path.join(ARGS.tools, "plot"), out], capture_output=True, text=True)
+    pngs = sorted(f for f in os.listdir(out) if f.endswith(".png"))
+    expect(p.returncode == 0 and "erosion.png" in pngs and "probes.png" in pngs,
+           f"tools/plot writes erosion.png and probes.png (exit {p.returncode})")
+    snaps = [f for f in pngs if f.startswith("snapshot-")]
+    expect(len(snaps) >= 5, f"tools/plot writes a snapshot per stage ({len(snaps)})")
 
 
 def check_moving_disc_galilean():

@@ -14,7 +14,8 @@ using namespace bplbm::lbm;
 std::array<double, 9> random_state(std::mt19937& gen, double rho, double ux, double uy) {
   std::uniform_real_distribution<double> noise(-1e-3, 1e-3);
   std::array<double, 9> f;
-  for (int k = 0; k < 9; ++k) f[k] = d2q9::equilibrium_shifted(k, rho, ux, uy) + noise(gen) * d2q9::kWeight[k];
+  for (int k = 0; k < 9; ++k)
+    f[k] = d2q9::equilibrium_shifted(k, rho, ux, uy) + noise(gen) * d2q9::kWeight[k];
   return f;
 }
 
@@ -94,11 +95,31 @@ TEST(Collision, MrtWithEvenAndOddRatesIsTrt) {
   }
 }
 
+TEST(ZouHe, EquilibriumPressureNodeIsTheEquilibriumOfItsDensityAndNormalVelocity) {
+  std::mt19937 gen(5);
+  for (Side side : {Side::kLeft, Side::kRight, Side::kBottom, Side::kTop}) {
+    auto f = random_state(gen, 1.0, 0.02, 0.01), z = f;
+    ZouHeNode zh{0, side, true, false, 0.997, 0.0, 0.0};
+    BoundaryConditions::reconstruct(zh, z.data());  // the Zou-He velocity of the same known populations
+    double rho_z, jx_z, jy_z;
+    moments(z, rho_z, jx_z, jy_z);
+    ZouHeNode eq{0, side, true, true, 0.997, 0.0, 0.0};
+    EXPECT_TRUE(BoundaryConditions::reconstruct(eq, f.data()));
+    double rho, jx, jy;
+    moments(f, rho, jx, jy);
+    EXPECT_NEAR(rho, 0.997, 1e-15) << side_name(side);
+    EXPECT_NEAR(jx, jx_z, 1e-15) << side_name(side);
+    EXPECT_NEAR(jy, jy_z, 1e-15) << side_name(side);
+    for (int k = 0; k < 9; ++k)
+      EXPECT_NEAR(f[k], bplbm::lbm::d2q9::equilibrium_shifted(k, rho, jx / rho, jy / rho), 1e-15);
+  }
+}
+
 TEST(ZouHe, PressureNodeTakesItsDensityAndVelocityNodeItsVelocity) {
   std::mt19937 gen(3);
   for (Side side : {Side::kLeft, Side::kRight, Side::kBottom, Side::kTop}) {
     auto f = random_state(gen, 1.0, 0.02, 0.01);
-    ZouHeNode p{0, side, true, 1.004, 0.0, 0.0};
+    ZouHeNode p{0, side, true, false, 1.004, 0.0, 0.0};
     BoundaryConditions::reconstruct(p, f.data());
     double rho, jx, jy;
     moments(f, rho, jx, jy);
@@ -108,7 +129,7 @@ TEST(ZouHe, PressureNodeTakesItsDensityAndVelocityNodeItsVelocity) {
     EXPECT_NEAR(vertical ? jy : jx, 0.0, 1e-15) << side_name(side);
 
     auto g = random_state(gen, 1.0, 0.02, 0.01);
-    ZouHeNode v{0, side, false, 0.0, 0.03, -0.01};
+    ZouHeNode v{0, side, false, false, 0.0, 0.03, -0.01};
     BoundaryConditions::reconstruct(v, g.data());
     moments(g, rho, jx, jy);
     EXPECT_NEAR(jx / rho, 0.03, 1e-15) << side_name(side);

@@ -19,7 +19,7 @@ DemParams params() {
   p.motion.gravity = {0.0, -9.81};
   p.contact = ContactParams{.k_n = 5e7, .k_t = 5e7, .damping_ratio = 0.3, .friction = 0.3};
   // Bonds weak enough that some break when the packing lands on the floor, before and after the checkpoint.
-  p.bond = BondParams{.k_n = 2e7, .k_t = 1e7, .tensile_strength = 20.0, .damping_ratio = 0.2};
+  p.bond = BondParams{.k_n = 2e7, .k_t = 1e7, .tensile_strength = 10.0, .damping_ratio = 0.2};
   return p;
 }
 

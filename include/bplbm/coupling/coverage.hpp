@@ -35,8 +35,11 @@ struct SolidDisc {
 class Coverage {
  public:
   /// `moving[d]` says whether disc d moves (same length as `discs`); fixed discs are covered here.
+  /// `tolerance` [cells] >= 0: a moving disc keeps the solid fractions of its last computation while its
+  /// centre is within this distance (per axis) of where they were computed and its radius is unchanged
+  /// (0: only while it has not moved at all); its solid velocities are always current.
   Coverage(const std::vector<SolidDisc>& discs, std::vector<bool> moving, const parallel::Box& box,
-           const lbm::LocalGrid& grid, Weighting weighting, double tau);
+           const lbm::LocalGrid& grid, Weighting weighting, double tau, double tolerance = 0.0);
   /// The covered cells with every disc as given in `discs` (the fixed ones must not have changed):
   /// see cover().
   std::vector<lbm::SolidCell> cells(const std::vector<SolidDisc>& discs,
@@ -78,6 +81,20 @@ class Coverage {
   mutable std::vector<std::ptrdiff_t> touched_;  // offsets with a moving share, in the order first touched
   mutable std::vector<Link> links_;
   mutable std::vector<char> fixed_merged_;  // per fixed cell: shared with a moving disc this call
+
+  // The solid fractions of each moving disc in this box, as last computed, and where.
+  struct Cached {
+    double x = 0.0, y = 0.0, r = -1.0;  // r < 0: none yet
+    std::vector<std::pair<std::ptrdiff_t, double>> cells;
+  };
+  double tolerance_ = 0.0;
+  mutable std::vector<Cached> cache_;
+  mutable std::int64_t recomputed_ = 0, reused_ = 0;
+
+ public:
+  /// Moving discs whose fractions were computed anew / reused, over all cells() calls.
+  std::int64_t recomputed() const { return recomputed_; }
+  std::int64_t reused() const { return reused_; }
 };
 
 /// Covered cells of this rank's owned box. Fractions of several discs in one cell are kept per slot (at most

@@ -21,6 +21,8 @@ struct ParticleCouplingParams {
   double tau = 1.0;                // relaxation time (for the Noble-Torczynski weight)
   int substeps = 1;                // DEM steps per lattice step, dt_dem = dt_lbm / substeps
   double max_overlap_ratio = 0.3;  // stability guard: largest overlap / smaller radius after a lattice step
+  double cover_tolerance =
+      0.0;  // [cells]: a disc's solid fractions are reused while it moved less (Coverage)
 };
 
 class ParticleCoupling {
@@ -41,10 +43,15 @@ class ParticleCoupling {
   /// particle's state is not finite or an overlap exceeds max_overlap_ratio, naming the step and particle.
   void exchange_and_advance(std::int64_t step);
 
+  /// After particles were added or removed between steps: the coverage and the force arrays follow the
+  /// system's particles (the next cover() sees them). Not collective.
+  void particles_changed();
+
   /// The discs as the fluid saw them in the last cover() (lattice units).
   const std::vector<SolidDisc>& discs() const { return discs_; }
   /// Fluid force [N] and torque [N m] on each disc from the last exchange_and_advance().
   const std::vector<SolidForce>& fluid_forces() const { return forces_si_; }
+  const Coverage& coverage() const { return coverage_; }
   double dem_time_step() const { return dt_dem_; }
 
  private:

@@ -28,8 +28,9 @@ struct BondParams {
   double k_t = 0.0;                        // K_t^b [N/m], >= 0
   double tensile_strength = 0.0;           // critical normal force F_bn [N], > 0
   std::optional<double> shear_strength{};  // critical shear force F_bt [N], > 0; unset: F_bn
-  double softening_ratio = 2.0;            // delta_2 / delta_1 [-], >= 1 (1: brittle, breaks at delta_1)
-  double damping_ratio = 0.0;              // xi [-], >= 0: normal dashpot 2 xi sqrt(m* K_n^b)
+  double shear_friction = 0.0;   // mu_b [-], >= 0: the shear strength grows by mu_b F_n^b in compression
+  double softening_ratio = 2.0;  // delta_2 / delta_1 [-], >= 1 (1: brittle, breaks at delta_1)
+  double damping_ratio = 0.0;    // xi [-], >= 0: normal dashpot 2 xi sqrt(m* K_n^b)
 
   /// Throws std::invalid_argument naming the offending parameter.
   void validate() const;
@@ -86,9 +87,10 @@ class BondModel {
   }
 
   /// Force on b, advancing the tangential history over dt [s]. Breaks in tension when delta <= delta_2, in
-  /// shear when |F_t| = K_t^b |s| > F_bt (seed eq. 7 caps F_t at mu F_n^b, which has no meaning in tension:
-  /// here the shear strength is a constant F_bt). The normal dashpot acts on both branches. No moment is
-  /// transmitted beyond the tangential force's.
+  /// shear when |F_t| = K_t^b |s| > F_bt + mu_b max(0, F_n^b) (seed eq. 7 caps F_t at mu F_n^b, which has no
+  /// meaning in tension: here a cohesion F_bt plus, with shear_friction mu_b > 0, a friction term of the
+  /// elastic compressive bond force). The normal dashpot acts on both branches; a tangential dashpot
+  /// 2 xi sqrt(m* K_t^b) on the sliding velocity. No moment is transmitted beyond the tangential force's.
   BondResult compute(const PairKinematics& k, Vec2& history, double dt) const {
     BondResult r;
     if (k.overlap <= delta_2_) {
@@ -98,13 +100,17 @@ class BondModel {
     history -= dot(history, k.n) * k.n;
     history += dt * k.vt;
     r.shear_force = params_.k_t * norm(history);
-    if (r.shear_force > shear_strength_) {
+    const double elastic = normal_force(k.overlap);
+    if (r.shear_force > shear_strength_ + params_.shear_friction * std::fmax(elastic, 0.0)) {
       r.state = BondState::kBrokenShear;
       return r;
     }
     const double damping = 2.0 * params_.damping_ratio * std::sqrt(k.reduced_mass * params_.k_n);
-    const double fn = normal_force(k.overlap) + damping * k.overlap_rate;
-    r.force = PairForce{fn * k.n - params_.k_t * history, fn};
+    const double fn = elastic + damping * k.overlap_rate;
+    // The tangential spring is damped with the same ratio: undamped, the bond's shear and the discs' spins
+    // form oscillators that any forcing (the fluid's) pumps until the bond fails in shear.
+    const double damping_t = 2.0 * params_.damping_ratio * std::sqrt(k.reduced_mass * params_.k_t);
+    r.force = PairForce{fn * k.n - params_.k_t * history - damping_t * k.vt, fn};
     return r;
   }
 

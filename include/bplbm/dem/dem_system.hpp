@@ -104,6 +104,23 @@ class DemSystem {
   /// scene with other walls or laws.
   void restore(const DemState& s, bool forces_valid = true);
 
+  /// Removes the particles with these ids (ids not held are ignored) with their bonds (not recorded as
+  /// breaks) and contacts; the contact list is rebuilt at the next step. Returns how many were removed.
+  std::size_t remove_particles(const std::vector<std::int64_t>& ids);
+  /// Scales every radius by `factor` > 0 at constant density (mass by factor^2, inertia by factor^4), e.g.
+  /// for consolidation by radius expansion. The contact list is rebuilt at the next step.
+  void scale_radii(double factor);
+  /// Sets every radius (one per particle, in local order; each > 0) at constant density.
+  void set_radii(const std::vector<double>& radii);
+  /// Mean stress -(sigma_xx + sigma_yy) / 2 [Pa], positive in compression, of the elastic normal forces
+  /// (linear springs: k_n overlap for contacts and walls, K_n^b (overlap - rest) for bonds) over `area`
+  /// [m^2] x depth: (1 / (2 A depth)) sum f_n l, l the centre distance (walls: the centre's distance to
+  /// the contact point).
+  double mean_stress(double area) const;
+  /// Mean overlap / smaller radius over the unbonded touching pairs and bonded pairs in compression (0
+  /// if none).
+  double mean_relative_overlap() const;
+
   std::int64_t step_count() const { return step_; }
   double time() const { return time_; }
 
@@ -118,6 +135,14 @@ class DemSystem {
   std::int64_t first_nonfinite_particle() const;
   /// Largest overlap / smaller radius over contacts and walls (stability guard, SPEC §5.5).
   double max_relative_overlap() const;
+  /// The same with where: the pair (id_b = -1: particle id_a on wall `wall`) and the contact point [m].
+  struct Overlap {
+    double ratio = 0.0;
+    std::int64_t id_a = -1, id_b = -1;
+    std::int32_t wall = -1;
+    double x = 0.0, y = 0.0;
+  };
+  Overlap worst_overlap() const;
   /// Number of pairs and wall contacts with a positive overlap.
   std::size_t active_contacts() const;
 

@@ -32,6 +32,7 @@ struct SideSpec {
   SideType type = SideType::kWall;
   std::int64_t segment_begin = 0, segment_end = 0;
   double density = 1.0;                       // pressure: lattice density rho = 1 + p / (rho c_s^2)
+  bool equilibrium = false;                   // pressure: the node is set to equilibrium (else Zou-He)
   double velocity_x = 0.0, velocity_y = 0.0;  // velocity: lattice velocity
   double velocity_max = 0.0;  // parabolic: peak inflow speed (lattice), along the inward normal
 };
@@ -43,6 +44,7 @@ struct ZouHeNode {
   std::ptrdiff_t cell;  // plane offset
   Side side;
   bool given_density;  // pressure node (else velocity node)
+  bool equilibrium;    // pressure node set to f^eq(density, u_n n) instead of a Zou-He reconstruction
   double density;      // for pressure nodes
   double ux, uy;       // for velocity nodes (lattice)
 };
@@ -67,8 +69,10 @@ class BoundaryConditions {
   /// node, 4 outflow (for output).
   std::int32_t cell_type(std::int64_t i, std::int64_t j) const;
 
-  /// Reconstructs the unknown populations of a Zou–He node in f (pre-collision) in place.
-  static void reconstruct(const ZouHeNode& node, double* f);
+  /// Reconstructs the unknown populations of a Zou–He node in f (pre-collision) in place. An equilibrium
+  /// node: f becomes the equilibrium of its density and the Zou-He normal velocity (returns true: the caller
+  /// does not collide it).
+  static bool reconstruct(const ZouHeNode& node, double* f);
 
  private:
   struct Copy {

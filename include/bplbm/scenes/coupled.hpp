@@ -10,16 +10,33 @@
 #include "bplbm/core/config.hpp"
 #include "bplbm/core/units.hpp"
 #include "bplbm/coupling/particle_coupling.hpp"
+#include "bplbm/lbm/boundary.hpp"
 #include "bplbm/lbm/fluid.hpp"
 #include "bplbm/run/simulation.hpp"
 #include "bplbm/scenes/dem_scene.hpp"
 
 namespace bplbm::scenes {
 
+/// coupling.outlet: particles whose hydraulic disc comes within `margin` of the segment a-b (the open
+/// segment of the outlet side) leave the simulation.
+struct Outlet {
+  bool active = false;
+  dem::Vec2 a{}, b{};
+  double margin = 0.0;  // [m]
+};
+
+/// The particles removed by the outlet after the last lattice step (ids and masses), and in all.
+struct OutletLog {
+  std::vector<std::int64_t> last_ids;
+  std::vector<double> last_masses;
+  std::int64_t removed = 0;
+};
+
 /// What a coupled scene reads from the input before the fluid exists.
 struct CoupledSetup {
   DemSystemBuild dem;
   coupling::ParticleCouplingParams params;
+  Outlet outlet;
   std::vector<std::string> derived, warnings;
 };
 
@@ -27,7 +44,7 @@ struct CoupledSetup {
 /// lie on them). `dt` [s] is the lattice step: the DEM takes ceil(dt / dt_dem) sub-steps of it. Not
 /// collective; throws core::InputError with file, line and key.
 CoupledSetup read_coupled(const core::Config& cfg, const core::Units& units, double tau, double length_x,
-                          double length_y);
+                          double length_y, const lbm::SideSpecs& sides);
 
 struct CoupledParticles {
   std::shared_ptr<dem::DemSystem> system;
@@ -35,7 +52,8 @@ struct CoupledParticles {
   // "coupling_cover" before and "coupling_dem" after each step; "particle_output" (particles-STEP.h5,
   // particles.xmf, bond_breaks.csv) with every field output
   std::vector<run::StepStage> stages;
-  run::StatePart state;                // the DEM in the checkpoints (group "dem")
+  run::StatePart state;               // the DEM in the checkpoints (group "dem")
+  std::shared_ptr<OutletLog> outlet;  // "particle_outlet" after each step (coupling.outlet), else null
 };
 
 /// Covers the fluid with the particles and returns the coupling stages. Collective; throws

@@ -7,6 +7,7 @@
 
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -35,7 +36,15 @@ struct DemSystemBuild {
   double dt_critical = 0.0;  // 2 sqrt(m_min / k_max) [s]
   std::vector<std::string> derived;
   std::vector<std::string> warnings;
+  /// preparation.type = consolidate: the prepared sample (the system's state at t = 0) and where to write
+  /// it (write_prepared_sample).
+  std::optional<dem::DemState> sample;
+  std::string sample_file;
 };
+
+/// Collective: rank 0 writes `build.sample` (if any) to build.sample_file (group dem, read back by
+/// particles.generator = "checkpoint"); every rank throws core::IoError if that fails.
+void write_prepared_sample(const DemSystemBuild& build, MPI_Comm comm);
 
 /// Not collective (every rank builds the same system). `walls`: the walls to use (coupled scenes take them
 /// from the lattice's sides), or null to read walls.box. `fluid_density` [kg/m^3]: 0 without a fluid, else
