@@ -31,7 +31,8 @@ set(REGRESS ${BPLBM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/regression/regress.py
 foreach(check poiseuille_trt poiseuille_bgk_order taylor_green_order decomposition_bitwise restart_bitwise
         closed_box_mass channel_pressure bad_input xdmf stability_guard dfg
         moving_disc_galilean dem_collision bond_tension dem_decomposition settling_disc coupled_restart
-        dem_restart pressure_schedule disc_in_channel wellbore_small)
+        dem_restart pressure_schedule disc_in_channel wellbore_small
+        wellbore_restart)
   add_test(NAME regression_${check} COMMAND ${REGRESS} ${check})
   set_tests_properties(regression_${check} PROPERTIES ENVIRONMENT "${BPLBM_MPI_ENV}" TIMEOUT 600)
 endforeach()

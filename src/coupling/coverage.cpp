@@ -20,13 +20,15 @@ double weight(Weighting w, double epsilon, double tau) {
 }
 
 Coverage::Coverage(const std::vector<SolidDisc>& discs, std::vector<bool> moving, const parallel::Box& box,
-                   const lbm::LocalGrid& grid, Weighting weighting, double tau, double tolerance)
+                   const lbm::LocalGrid& grid, Weighting weighting, double tau, double tolerance,
+                   bool interior)
     : moving_(std::move(moving)),
       box_(box),
       grid_(grid),
       weighting_(weighting),
       tau_(tau),
       tolerance_(tolerance),
+      interior_(interior),
       cache_(discs.size()) {
   if (moving_.size() != discs.size()) throw std::invalid_argument("Coverage: one moving flag per disc");
   if (!(tolerance >= 0.0)) throw std::invalid_argument("Coverage: the tolerance must be >= 0");
@@ -46,6 +48,8 @@ Coverage::Coverage(const std::vector<SolidDisc>& discs, std::vector<bool> moving
   }
   head_.assign(static_cast<std::size_t>(grid_.plane), -1);
   fixed_merged_.assign(fixed_cells_.size(), 0);
+  if (interior_) claims_.assign(static_cast<std::size_t>(grid_.plane), 0);
+  interior_owner_.assign(static_cast<std::size_t>(grid_.plane), -1);
 }
 
 void Coverage::add_shares(const SolidDisc& disc, std::int32_t id, Shares& shares) const {
@@ -111,13 +115,26 @@ void Coverage::cells_into(const std::vector<SolidDisc>& discs, std::vector<lbm::
       c.y = disc.y;
       c.r = disc.r;
       c.cells.clear();
+      c.interior.clear();
       const CellRange range = covered_cells(disc);
       const std::int64_t i0 = std::max(range.i0, box_.xs), i1 = std::min(range.i1, box_.xs + box_.xm);
       const std::int64_t j0 = std::max(range.j0, box_.ys), j1 = std::min(range.j1, box_.ys + box_.ym);
+      // Deep interior: the cell and its 8 neighbours lie wholly inside (centre distance + 1.5 sqrt 2 <= r).
+      const double deep = disc.r - 1.5 * std::sqrt(2.0);
+      const double deep2 = deep > 0.0 ? deep * deep : -1.0;
       for (std::int64_t gj = j0; gj < j1; ++gj) {
         for (std::int64_t gi = i0; gi < i1; ++gi) {
+          const std::ptrdiff_t offset = grid_.index(gi - box_.xs, gj - box_.ys);
+          if (interior_) {
+            const double dx = static_cast<double>(gi) + 0.5 - disc.x;
+            const double dy = static_cast<double>(gj) + 0.5 - disc.y;
+            if (dx * dx + dy * dy <= deep2) {
+              c.interior.push_back(offset);
+              continue;
+            }
+          }
           const double eps = cell_solid_fraction(gi, gj, disc);
-          if (eps > 0.0) c.cells.emplace_back(grid_.index(gi - box_.xs, gj - box_.ys), eps);
+          if (eps > 0.0) c.cells.emplace_back(offset, eps);
         }
       }
     } else {
@@ -130,6 +147,32 @@ void Coverage::cells_into(const std::vector<SolidDisc>& discs, std::vector<lbm::
       head = static_cast<std::int32_t>(links_.size() - 1);
     }
   }
+  // Deep interior cells: an interior cell of one disc only, where no other share lies, is emitted as it is;
+  // where discs overlap that deep (or a fixed disc is there) it becomes an ordinary share of weight 1.
+  interior_emit_.clear();
+  if (interior_) {
+    for (std::size_t d = 0; d < discs.size(); ++d)
+      if (moving_[d])
+        for (std::ptrdiff_t offset : cache_[d].interior) ++claims_[static_cast<std::size_t>(offset)];
+    for (std::size_t d = 0; d < discs.size(); ++d) {
+      if (!moving_[d]) continue;
+      const std::int32_t id = static_cast<std::int32_t>(d);
+      for (std::ptrdiff_t offset : cache_[d].interior) {
+        const std::size_t o = static_cast<std::size_t>(offset);
+        if (claims_[o] == 1 && head_[o] < 0 && fixed_index_[o] < 0) {
+          interior_emit_.emplace_back(offset, id);
+          continue;
+        }
+        std::int32_t& head = head_[o];
+        if (head < 0) touched_.push_back(offset);
+        links_.push_back({{1.0, id}, head});
+        head = static_cast<std::int32_t>(links_.size() - 1);
+      }
+    }
+    for (std::size_t d = 0; d < discs.size(); ++d)
+      if (moving_[d])
+        for (std::ptrdiff_t offset : cache_[d].interior) claims_[static_cast<std::size_t>(offset)] = 0;
+  }
   for (std::ptrdiff_t offset : touched_) {
     const std::int32_t k = fixed_index_[static_cast<std::size_t>(offset)];
     if (k >= 0) fixed_merged_[static_cast<std::size_t>(k)] = 1;
@@ -138,14 +181,14 @@ void Coverage::cells_into(const std::vector<SolidDisc>& discs, std::vector<lbm::
   // their shares.
   std::int64_t lost = 0;
   cells.clear();
-  cells.reserve(fixed_cells_.size() + touched_.size());
+  cells.reserve(fixed_cells_.size() + touched_.size() + interior_emit_.size());
   for (std::size_t k = 0; k < fixed_cells_.size(); ++k) {
     if (fixed_merged_[k]) continue;
     cells.push_back(fixed_cells_[k]);
     lost += fixed_lost_[k];
   }
   Share buffer[kMaxShares];
-  for (std::ptrdiff_t offset : touched_) {
+  auto shared_cell = [&](std::ptrdiff_t offset) {
     int n = 0;
     std::int32_t& head = head_[static_cast<std::size_t>(offset)];
     for (std::int32_t l = head; l >= 0; l = links_[static_cast<std::size_t>(l)].next) {
@@ -168,6 +211,35 @@ void Coverage::cells_into(const std::vector<SolidDisc>& discs, std::vector<lbm::
       }
     }
     cells.push_back(make_cell(offset, buffer, n, discs, lost));
+  };
+  auto interior_cell = [&](std::ptrdiff_t offset, std::int32_t id) {
+    Share share{1.0, id};
+    lbm::SolidCell cell = make_cell(offset, &share, 1, discs, lost);
+    cell.interior = true;
+    cells.push_back(cell);
+  };
+  const std::size_t moving_cells = touched_.size() + interior_emit_.size();
+  if (moving_cells * 8 < static_cast<std::size_t>(box_.xm * box_.ym)) {
+    // Few covered cells: in the order first touched.
+    for (std::ptrdiff_t offset : touched_) shared_cell(offset);
+    for (const auto& [offset, id] : interior_emit_) interior_cell(offset, id);
+  } else {
+    // Many (a packing): in memory order, found by a scan of the box, so that the lattice's pass over the
+    // covered cells streams through the populations instead of jumping disc by disc.
+    for (const auto& [offset, id] : interior_emit_) interior_owner_[static_cast<std::size_t>(offset)] = id;
+    for (std::int64_t j = 0; j < box_.ym; ++j) {
+      const std::ptrdiff_t row = grid_.index(0, j);
+      for (std::int64_t i = 0; i < box_.xm; ++i) {
+        const std::ptrdiff_t offset = row + static_cast<std::ptrdiff_t>(i);
+        const std::size_t o = static_cast<std::size_t>(offset);
+        if (head_[o] >= 0) {
+          shared_cell(offset);
+        } else if (interior_owner_[o] >= 0) {
+          interior_cell(offset, interior_owner_[o]);
+          interior_owner_[o] = -1;
+        }
+      }
+    }
   }
   if (dropped != nullptr) *dropped = lost;
 }

@@ -40,7 +40,7 @@ ParticleCoupling::ParticleCoupling(lbm::Fluid& fluid, dem::DemSystem& system, co
       dt_dem_(units.dt / params.substeps),
       coverage_(lattice_discs(system.particles(), units, params.hydraulic_radius_ratio),
                 std::vector<bool>(system.particles().size(), true), fluid.decomposition().box(), fluid.grid(),
-                params.weighting, params.tau, params.cover_tolerance),
+                params.weighting, params.tau, params.cover_tolerance, params.interior_equilibrium),
       forces_si_(system.particles().size()) {
   if (params.substeps < 1) throw std::invalid_argument("ParticleCoupling: substeps must be >= 1");
   int open = fluid.boundaries().zou_he_nodes().empty() ? 0 : 1;
@@ -51,8 +51,9 @@ ParticleCoupling::ParticleCoupling(lbm::Fluid& fluid, dem::DemSystem& system, co
 
 void ParticleCoupling::particles_changed() {
   update_discs();
-  coverage_ = Coverage(discs_, std::vector<bool>(discs_.size(), true), fluid_.decomposition().box(),
-                       fluid_.grid(), params_.weighting, params_.tau, params_.cover_tolerance);
+  coverage_ =
+      Coverage(discs_, std::vector<bool>(discs_.size(), true), fluid_.decomposition().box(), fluid_.grid(),
+               params_.weighting, params_.tau, params_.cover_tolerance, params_.interior_equilibrium);
   forces_si_.assign(discs_.size(), SolidForce{});
 }
 

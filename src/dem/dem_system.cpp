@@ -289,7 +289,7 @@ std::size_t DemSystem::remove_particles(const std::vector<std::int64_t>& ids) {
   return gone.size();
 }
 
-void DemSystem::scale_radii(double factor) {
+void DemSystem::scale_radii(double factor, bool keep_contacts) {
   if (!(factor > 0.0) || !std::isfinite(factor))
     throw std::invalid_argument("scale_radii: the factor must be positive and finite");
   ParticleStore& p = particles_;
@@ -298,7 +298,7 @@ void DemSystem::scale_radii(double factor) {
     p.mass[i] *= factor * factor;
     p.inertia[i] *= factor * factor * factor * factor;
   }
-  contacts_.invalidate();
+  if (!keep_contacts) contacts_.invalidate();
   forces_current_ = false;
 }
 

@@ -22,11 +22,16 @@ PreparationReport prepare_sample(DemSystem& sys, const PreparationParams& prm) {
   };
 
   // Consolidation: the radii follow the stress error, by at most kMaxGrowthPerStep per step.
+  // The contact list is kept while the largest radius has changed by less than an eighth of the skin.
+  double changed = 0.0;
   for (std::int64_t k = 0; k < prm.consolidation_steps; ++k) {
     sys.update_neighbours();
     const double error = (prm.confining_stress - sys.mean_stress(prm.area)) / prm.confining_stress;
     const double factor = 1.0 + PreparationParams::kMaxGrowthPerStep * std::clamp(error, -1.0, 1.0);
-    sys.scale_radii(factor);
+    changed += std::abs(factor - 1.0) * sys.particles().max_radius();
+    const bool keep = changed < 0.125 * sys.params().skin;
+    if (!keep) changed = 0.0;
+    sys.scale_radii(factor, keep);
     rep.radius_scale *= factor;
     sys.step(prm.dt);
   }

@@ -94,6 +94,11 @@ void Fluid::stream_collide() {
           for (SolidCell& cell : solid_cells_) {
             double f[d2q9::kQ], fluid[d2q9::kQ];
             pull(src, cell.cell, g.stride, f);
+            if (cell.interior) {
+              interior_collide(f, cell);
+              for (int k = 0; k < d2q9::kQ; ++k) dst[k][cell.cell] = f[k];
+              continue;
+            }
             double drho = 0.0, jx = 0.0, jy = 0.0;
             for (int k = 0; k < d2q9::kQ; ++k) {
               fluid[k] = f[k];

@@ -91,6 +91,7 @@ CoupledSetup read_coupled(const Config& cfg, const core::Units& units, double ta
   s.params.tau = tau;
   s.params.max_overlap_ratio = allowed;
   s.params.cover_tolerance = cfg.real("coupling.cover_tolerance");
+  s.params.interior_equilibrium = cfg.string("coupling.interior") == "equilibrium";
   s.params.substeps = static_cast<int>(std::max(1.0, std::ceil(units.dt / s.dem.dt - 1e-9)));
   s.derived.insert(s.derived.begin(), s.dem.derived.begin(), s.dem.derived.end());
   s.warnings = s.dem.warnings;

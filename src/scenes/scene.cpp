@@ -337,6 +337,7 @@ Scene build_scene(const Config& cfg, MPI_Comm comm) {
   } else {
     cfg.explain_unused("coupling.outlet", "scene.type is 'fluid' (no particles)");
     cfg.explain_unused("coupling.cover_tolerance", "scene.type is 'fluid' (no particles)");
+    cfg.explain_unused("coupling.interior", "scene.type is 'fluid' (no particles)");
     cfg.explain_unused("coupling.hydraulic_radius_ratio",
                        "scene.type is 'fluid' (obstacles have their own ratio)");
     obstacles = read_obstacles(cfg, units, geo.lx, geo.ly, static_cast<double>(rs.end_step) * dt);

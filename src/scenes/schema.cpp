@@ -435,6 +435,12 @@ core::Schema build() {
              "less than this (per axis) since they were computed (SPEC §7: no recomputation for grains at "
              "rest; the solid velocities are always current); 0: recomputed whenever it moves",
              "0.0", 0, 1.0));
+  s.add(choice("coupling.interior",
+               "coupled scenes: the cells deep inside a particle (the cell and its 8 neighbours wholly "
+               "covered): psm (partially saturated cells of weight 1, as everywhere else) or equilibrium "
+               "(set to the equilibrium of their density and the particle's velocity, no momentum exchange "
+               "counted: about 3 x cheaper; drops the PSM's internal-fluid inertia, SPEC §7)",
+               "\"psm\"", {"psm", "equilibrium"}));
   s.add(choice("coupling.outlet",
                "coupled scenes: a side whose open segment lets particles out (the well): the DEM wall of "
                "that side has a gap there, and a particle whose hydraulic disc comes within 1.5 cells of the "

@@ -431,6 +431,39 @@ def check_wellbore_small():
     expect(len(snaps) >= 5, f"tools/plot writes a snapshot per stage ({len(snaps)})")
 
 
+def check_wellbore_restart():
+    """wellbore-small.cfg (issue 5 check 5): 8500 steps straight on 2 ranks == 7500 steps + checkpoint on 2
+    ranks, restarted on 3 ranks to 8500 (grains eroding and leaving through the outlet): the erosion curve
+    (erosion_ratio, eroded and removed particles, broken bonds) of every check after the restart equal to
+    <= 1e-12 relative; the probe speeds are reported (the fluid force on a grain is summed in another order
+    on 3 ranks, and the grains' collisions amplify that round-off)."""
+    cfg = inp("wellbore-small.cfg")
+    sets = ["run.check_interval=50", "output.interval=0", "output.final=false"]
+    code, _, _, _ = run(cfg, "wellbore-straight", ranks=2, sets=sets + ["run.steps=8500"])
+    expect(code == 0, "straight run to step 8500 exits 0")
+    code, _, _, _ = run(cfg, "wellbore-first", ranks=2,
+                        sets=sets + ["run.steps=7500", "output.checkpoint_interval=7500"])
+    checkpoint = os.path.join(ARGS.work, "wellbore-first", "checkpoint-7500.h5")
+    expect(code == 0 and os.path.exists(checkpoint), "first part exits 0 and writes checkpoint-7500.h5")
+    code, s, _, _ = run(cfg, "wellbore-second", ranks=3, sets=sets + ["run.steps=8500"], extra=["--restart", checkpoint])
+    expect(code == 0 and s["final_step"] == 8500, "restart on 3 ranks reaches step 8500")
+    a, b = series("wellbore-straight"), series("wellbore-second")
+    rows_a = {int(t): k for k, t in enumerate(a["step"])}
+    after = [(rows_a[int(t)], k) for k, t in enumerate(b["step"]) if 7500 < t <= 8500 and int(t) in rows_a]
+    expect(len(after) == 20, f"{len(after)} checks after the restart compared (20)")
+    worst = {}
+    for key in ("erosion_ratio", "eroded_particles", "removed_particles", "broken_bonds", "probe_a_speed_m_s",
+                "probe_b_speed_m_s"):
+        x = np.array([a[key][i] for i, _ in after])
+        y = np.array([b[key][k] for _, k in after])
+        worst[key] = float(np.max(np.abs(x - y) / np.maximum(np.abs(x), 1e-300))) if len(x) else math.nan
+    print("relative differences after the restart:", {k: f"{v:.3g}" for k, v in worst.items()})
+    for key in ("erosion_ratio", "eroded_particles", "removed_particles", "broken_bonds"):
+        expect(worst[key] <= 1e-12, f"{key} after the restart equal to {worst[key]:.2g} (<= 1e-12 relative)")
+    expect(a["erosion_ratio"][after[-1][0]] > 0.0, f"grains erode in the compared window (erosion ratio "
+                                                  f"{a['erosion_ratio'][after[-1][0]]:.3g} at step 8500)")
+
+
 def check_moving_disc_galilean():
     """A disc moving at -U through fluid at rest (2 ranks) feels the drag of the fixed disc in a stream U
     (3 ranks): final cd within 1 %, time-mean cd within 2 % (the impulsive starts ring differently)."""

@@ -38,8 +38,12 @@ class Coverage {
   /// `tolerance` [cells] >= 0: a moving disc keeps the solid fractions of its last computation while its
   /// centre is within this distance (per axis) of where they were computed and its radius is unchanged
   /// (0: only while it has not moved at all); its solid velocities are always current.
+  /// `interior`: the cells deep inside a moving disc (the cell and its 8 neighbours wholly covered, no
+  /// other solid there) become lbm::SolidCell::interior cells (equilibrium at the solid's velocity, no
+  /// momentum exchange) instead of partially saturated cells of weight 1.
   Coverage(const std::vector<SolidDisc>& discs, std::vector<bool> moving, const parallel::Box& box,
-           const lbm::LocalGrid& grid, Weighting weighting, double tau, double tolerance = 0.0);
+           const lbm::LocalGrid& grid, Weighting weighting, double tau, double tolerance = 0.0,
+           bool interior = false);
   /// The covered cells with every disc as given in `discs` (the fixed ones must not have changed):
   /// see cover().
   std::vector<lbm::SolidCell> cells(const std::vector<SolidDisc>& discs,
@@ -86,8 +90,13 @@ class Coverage {
   struct Cached {
     double x = 0.0, y = 0.0, r = -1.0;  // r < 0: none yet
     std::vector<std::pair<std::ptrdiff_t, double>> cells;
+    std::vector<std::ptrdiff_t> interior;  // with interior_: the deep interior cells (not in `cells`)
   };
   double tolerance_ = 0.0;
+  bool interior_ = false;
+  mutable std::vector<std::uint8_t> claims_;  // per plane offset: moving discs whose interior holds it
+  mutable std::vector<std::pair<std::ptrdiff_t, std::int32_t>> interior_emit_;  // this call's interior cells
+  mutable std::vector<std::int32_t> interior_owner_;  // per plane offset: its interior cell's disc, -1 none
   mutable std::vector<Cached> cache_;
   mutable std::int64_t recomputed_ = 0, reused_ = 0;
 

@@ -21,8 +21,9 @@ struct ParticleCouplingParams {
   double tau = 1.0;                // relaxation time (for the Noble-Torczynski weight)
   int substeps = 1;                // DEM steps per lattice step, dt_dem = dt_lbm / substeps
   double max_overlap_ratio = 0.3;  // stability guard: largest overlap / smaller radius after a lattice step
-  double cover_tolerance =
-      0.0;  // [cells]: a disc's solid fractions are reused while it moved less (Coverage)
+  // [cells]: a disc's solid fractions are reused while it has moved less than this (Coverage).
+  double cover_tolerance = 0.0;
+  bool interior_equilibrium = false;  // deep interior cells at equilibrium, no momentum (Coverage)
 };
 
 class ParticleCoupling {

@@ -108,8 +108,10 @@ class DemSystem {
   /// breaks) and contacts; the contact list is rebuilt at the next step. Returns how many were removed.
   std::size_t remove_particles(const std::vector<std::int64_t>& ids);
   /// Scales every radius by `factor` > 0 at constant density (mass by factor^2, inertia by factor^4), e.g.
-  /// for consolidation by radius expansion. The contact list is rebuilt at the next step.
-  void scale_radii(double factor);
+  /// for consolidation by radius expansion. The contact list is rebuilt at the next step, unless
+  /// `keep_contacts`: the caller vouches that the radii have grown by less than a quarter of the skin since
+  /// the last rebuild (the list's reach stays sufficient).
+  void scale_radii(double factor, bool keep_contacts = false);
   /// Sets every radius (one per particle, in local order; each > 0) at constant density.
   void set_radii(const std::vector<double>& radii);
   /// Mean stress -(sigma_xx + sigma_yy) / 2 [Pa], positive in compression, of the elastic normal forces

@@ -26,8 +26,23 @@ struct SolidCell {
   static constexpr int kSlots = 2;
   std::ptrdiff_t cell = 0;  // plane offset
   int slots = 0;
+  /// Deep inside one solid (this cell and its 8 neighbours wholly covered by slot 0's solid, weight 1):
+  /// relaxed straight to the equilibrium of its density and the solid's velocity, with no momentum
+  /// exchange (coupling.interior = "equilibrium"; SPEC §7).
+  bool interior = false;
   SolidSlot slot[kSlots];
 };
+
+/// The interior rule: f becomes f^eq(rho, U_solid) (stored shifted), rho its own density; no momentum.
+inline void interior_collide(double* f, SolidCell& cell) {
+  using namespace d2q9;
+  double drho = 0.0;
+  for (int k = 0; k < kQ; ++k) drho += f[k];
+  const double rho = 1.0 + drho;
+  for (int k = 0; k < kQ; ++k) f[k] = equilibrium_shifted(k, rho, cell.slot[0].ux, cell.slot[0].uy);
+  cell.slot[0].fx = 0.0;
+  cell.slot[0].fy = 0.0;
+}
 
 /// Applies the partially saturated cells rule to one cell: `f` holds the pre-collision populations,
 /// `fluid` the same after the fluid collision (with forcing); on return `f` holds the post-collision state
@@ -42,8 +57,8 @@ inline void partially_saturated_collide(double* f, const double* fluid, double r
     const SolidSlot& slot = cell.slot[s];
     for (int k = 0; k < kQ; ++k) {
       const int o = kOpposite[k];
-      omega_s[s][k] = f[o] - f[k] + equilibrium_shifted(k, rho, slot.ux, slot.uy) -
-                      equilibrium_shifted(o, rho, ux, uy);
+      omega_s[s][k] =
+          f[o] - f[k] + equilibrium_shifted(k, rho, slot.ux, slot.uy) - equilibrium_shifted(o, rho, ux, uy);
     }
   }
   for (int k = 0; k < kQ; ++k) {
