@@ -112,8 +112,12 @@ TEST(Coverage, InteriorCellsAreFlaggedAndTheRestUnchanged) {
   discs.push_back({{30.3, 48.0, 12.0}, 0.0, 0.0, 0.0});
   const Coverage two(discs, {true, true}, box, g, Weighting::kLinear, 0.8, 0.0, true);
   for (const auto& c : two.cells(discs)) {
-    if (c.interior) EXPECT_EQ(c.slots, 1);
-    if (c.slots == 2) EXPECT_FALSE(c.interior);
+    if (c.interior) {
+      EXPECT_EQ(c.slots, 1);
+    }
+    if (c.slots == 2) {
+      EXPECT_FALSE(c.interior);
+    }
   }
 }
 
