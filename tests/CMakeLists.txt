@@ -36,6 +36,9 @@ foreach(check poiseuille_trt poiseuille_bgk_order taylor_green_order decompositi
   add_test(NAME regression_${check} COMMAND ${REGRESS} ${check})
   set_tests_properties(regression_${check} PROPERTIES ENVIRONMENT "${BPLBM_MPI_ENV}" TIMEOUT 600)
 endforeach()
+# The wellbore runs are the longest, and wellbore_small asserts its wall time (issue 5: <= 300 s on 2 ranks):
+# they run alone, not beside other tests on the same cores.
+set_tests_properties(regression_wellbore_small regression_wellbore_restart PROPERTIES RUN_SERIAL TRUE)
 # ParaView is not needed to build or test; where pvbatch is installed this also opens the output with it.
 add_test(NAME regression_paraview COMMAND ${REGRESS} paraview)
 set_tests_properties(regression_paraview PROPERTIES ENVIRONMENT "${BPLBM_MPI_ENV}" TIMEOUT 600 SKIP_RETURN_CODE 77)
