@@ -289,15 +289,17 @@ std::size_t DemSystem::remove_particles(const std::vector<std::int64_t>& ids) {
   return gone.size();
 }
 
+void DemSystem::resize(std::size_t i, double factor) {
+  ParticleStore& p = particles_;
+  p.radius[i] *= factor;
+  p.mass[i] *= factor * factor;
+  p.inertia[i] *= factor * factor * factor * factor;
+}
+
 void DemSystem::scale_radii(double factor, bool keep_contacts) {
   if (!(factor > 0.0) || !std::isfinite(factor))
     throw std::invalid_argument("scale_radii: the factor must be positive and finite");
-  ParticleStore& p = particles_;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    p.radius[i] *= factor;
-    p.mass[i] *= factor * factor;
-    p.inertia[i] *= factor * factor * factor * factor;
-  }
+  for (std::size_t i = 0; i < particles_.size(); ++i) resize(i, factor);
   if (!keep_contacts) contacts_.invalidate();
   forces_current_ = false;
 }
@@ -308,10 +310,7 @@ void DemSystem::set_radii(const std::vector<double>& radii) {
   for (std::size_t i = 0; i < p.size(); ++i) {
     if (!(radii[i] > 0.0) || !std::isfinite(radii[i]))
       throw std::invalid_argument("set_radii: radii must be positive and finite");
-    const double f = radii[i] / p.radius[i];
-    p.radius[i] = radii[i];
-    p.mass[i] *= f * f;
-    p.inertia[i] *= f * f * f * f;
+    resize(i, radii[i] / p.radius[i]);
   }
   contacts_.invalidate();
   forces_current_ = false;

@@ -41,4 +41,9 @@ Wall Wall::segment(Vec2 a, Vec2 b) {
   return w;
 }
 
+std::vector<Wall> box_walls(double x0, double y0, double x1, double y1) {
+  return {Wall::line({x0, 0.0}, {1.0, 0.0}), Wall::line({x1, 0.0}, {-1.0, 0.0}),
+          Wall::line({0.0, y0}, {0.0, 1.0}), Wall::line({0.0, y1}, {0.0, -1.0})};
+}
+
 }  // namespace bplbm::dem

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "bplbm/core/config.hpp"
 #include "bplbm/core/log.hpp"
@@ -53,6 +54,13 @@ void read_loop_settings(const core::Config& cfg, double dt, Settings& rs) {
   rs.output_interval = cfg.integer("output.interval");
   rs.write_final = cfg.boolean("output.final");
   rs.checkpoint_interval = cfg.integer("output.checkpoint_interval");
+}
+
+/// The real list `key`, which must have exactly n entries (else the input error names the key).
+inline std::vector<double> fixed_list(const core::Config& cfg, const char* key, std::size_t n) {
+  const std::vector<double> v = cfg.real_list(key);
+  if (v.size() != n) cfg.fail(key, core::format("must have %zu entries", n));
+  return v;
 }
 
 /// Marks every key of the schema that starts with one of `prefixes` as not applying, with `reason`.

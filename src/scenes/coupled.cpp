@@ -6,6 +6,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "alternatives.hpp"
 #include "bplbm/core/error.hpp"
 #include "bplbm/core/log.hpp"
 #include "bplbm/run/dem_state_io.hpp"
@@ -23,8 +24,7 @@ CoupledSetup read_coupled(const Config& cfg, const core::Units& units, double ta
   // walls.box inside the domain; the outlet side has a gap along its open segment.
   double b[4] = {0.0, 0.0, length_x, length_y};
   if (cfg.given("walls.box")) {
-    const std::vector<double> v = cfg.real_list("walls.box");
-    if (v.size() != 4) cfg.fail("walls.box", "must have 4 entries [x_min, y_min, x_max, y_max]");
+    const std::vector<double> v = detail::fixed_list(cfg, "walls.box", 4);
     if (!(v[0] >= 0.0 && v[1] >= 0.0 && v[2] <= length_x && v[3] <= length_y && v[2] > v[0] && v[3] > v[1]))
       cfg.fail("walls.box", format("must lie inside the domain [0, 0, %g, %g] with x_min < x_max and y_min < "
                                    "y_max",
@@ -35,17 +35,9 @@ CoupledSetup read_coupled(const Config& cfg, const core::Units& units, double ta
   int outlet_side = -1;
   for (int k = 0; k < 4; ++k)
     if (outlet == lbm::side_name(static_cast<lbm::Side>(k))) outlet_side = k;
-  std::vector<dem::Wall> walls;
-  const dem::Vec2 corner[4][2] = {{{b[0], b[1]}, {b[0], b[3]}},   // left: bottom to top
-                                  {{b[2], b[1]}, {b[2], b[3]}},   // right
-                                  {{b[0], b[1]}, {b[2], b[1]}},   // bottom: left to right
-                                  {{b[0], b[3]}, {b[2], b[3]}}};  // top
-  const dem::Vec2 normal[4] = {{1.0, 0.0}, {-1.0, 0.0}, {0.0, 1.0}, {0.0, -1.0}};
-  for (int k = 0; k < 4; ++k) {
-    if (k != outlet_side) {
-      walls.push_back(dem::Wall::line(corner[k][0], normal[k]));
-      continue;
-    }
+  std::vector<dem::Wall> walls = dem::box_walls(b[0], b[1], b[2], b[3]);
+  if (outlet_side >= 0) {
+    const int k = outlet_side;
     const lbm::SideSpec& sp = sides[k];
     if (sp.type == lbm::SideType::kWall || sp.type == lbm::SideType::kPeriodic)
       cfg.fail("coupling.outlet", format("the %s side has no open segment (boundary.%s.type is %s)",
@@ -54,11 +46,14 @@ CoupledSetup read_coupled(const Config& cfg, const core::Units& units, double ta
                  g1 = static_cast<double>(sp.segment_end) * units.h;
     const bool vertical = k < 2;
     const double lo = vertical ? b[1] : b[0], hi = vertical ? b[3] : b[2];
-    auto at = [&](double t) {
-      return vertical ? dem::Vec2{corner[k][0].x, t} : dem::Vec2{t, corner[k][0].y};
-    };
-    if (g0 > lo) walls.push_back(dem::Wall::segment(at(lo), at(std::min(g0, hi))));
-    if (g1 < hi) walls.push_back(dem::Wall::segment(at(std::max(g1, lo)), at(hi)));
+    const double across = k == 0 ? b[0] : k == 1 ? b[2] : k == 2 ? b[1] : b[3];  // the side's line
+    auto at = [&](double t) { return vertical ? dem::Vec2{across, t} : dem::Vec2{t, across}; };
+    // The side's line becomes the segments beside the gap, in its place in the list.
+    std::vector<dem::Wall> pieces;
+    if (g0 > lo) pieces.push_back(dem::Wall::segment(at(lo), at(std::min(g0, hi))));
+    if (g1 < hi) pieces.push_back(dem::Wall::segment(at(std::max(g1, lo)), at(hi)));
+    walls.erase(walls.begin() + k);
+    walls.insert(walls.begin() + k, pieces.begin(), pieces.end());
     const double side_at = k == 0 ? 0.0 : k == 1 ? length_x : k == 2 ? 0.0 : length_y;
     s.outlet.active = true;
     s.outlet.a = vertical ? dem::Vec2{side_at, g0} : dem::Vec2{g0, side_at};

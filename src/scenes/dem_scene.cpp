@@ -64,12 +64,6 @@ std::vector<dem::DiscSpec> listed_discs(const Config& cfg, double density) {
   return discs;
 }
 
-std::vector<double> list_of(const Config& cfg, const char* key, std::size_t n) {
-  const std::vector<double> v = cfg.real_list(key);
-  if (v.size() != n) cfg.fail(key, format("must have %zu entries", n));
-  return v;
-}
-
 /// Two discs 0 and 1 meet once head-on: restitution and contact time against the linear oscillator.
 run::DemAnalysis collision_analysis(const Config& cfg, const dem::DemSystem& system, double dt) {
   const dem::ParticleStore& p = system.particles();
@@ -393,7 +387,7 @@ DemSystemBuild build_dem_system(const Config& cfg, const std::vector<dem::Wall>*
     hex.radius_min = cfg.real("particles.radius_min");
     hex.radius_max = cfg.real("particles.radius_max");
     if (hex.radius_max < hex.radius_min) cfg.fail("particles.radius_max", "must be >= particles.radius_min");
-    const std::vector<double> region = list_of(cfg, "particles.region", 4);
+    const std::vector<double> region = detail::fixed_list(cfg, "particles.region", 4);
     hex.x_min = region[0];
     hex.y_min = region[1];
     hex.x_max = region[2];
@@ -401,7 +395,7 @@ DemSystemBuild build_dem_system(const Config& cfg, const std::vector<dem::Wall>*
     if (!(hex.x_max > hex.x_min && hex.y_max > hex.y_min))
       cfg.fail("particles.region", "needs x_min < x_max and y_min < y_max");
     if (cfg.given("particles.hole")) {
-      const std::vector<double> hole = list_of(cfg, "particles.hole", 3);
+      const std::vector<double> hole = detail::fixed_list(cfg, "particles.hole", 3);
       if (!(hole[2] > 0.0)) cfg.fail("particles.hole", "the radius must be positive");
       hex.hole = true;
       hex.hole_x = hole[0];
@@ -429,10 +423,9 @@ DemSystemBuild build_dem_system(const Config& cfg, const std::vector<dem::Wall>*
   if (given_walls != nullptr) {
     walls = *given_walls;
   } else if (cfg.given("walls.box")) {
-    const std::vector<double> b = list_of(cfg, "walls.box", 4);
+    const std::vector<double> b = detail::fixed_list(cfg, "walls.box", 4);
     if (!(b[2] > b[0] && b[3] > b[1])) cfg.fail("walls.box", "needs x_min < x_max and y_min < y_max");
-    walls = {dem::Wall::line({b[0], 0.0}, {1.0, 0.0}), dem::Wall::line({b[2], 0.0}, {-1.0, 0.0}),
-             dem::Wall::line({0.0, b[1]}, {0.0, 1.0}), dem::Wall::line({0.0, b[3]}, {0.0, -1.0})};
+    walls = dem::box_walls(b[0], b[1], b[2], b[3]);
     for (const dem::DiscSpec& d : discs) {
       if (d.x <= b[0] || d.x >= b[2] || d.y <= b[1] || d.y >= b[3])
         cfg.fail("walls.box", format("particle %lld (centre %g, %g m) lies outside the box",
@@ -442,7 +435,7 @@ DemSystemBuild build_dem_system(const Config& cfg, const std::vector<dem::Wall>*
   // The cavity's circular constraint, optionally shrinking away.
   std::function<void(dem::DemSystem&)> control;
   if (given_walls == nullptr && cfg.given("walls.cavity")) {
-    const std::vector<double> c = list_of(cfg, "walls.cavity", 3);
+    const std::vector<double> c = detail::fixed_list(cfg, "walls.cavity", 3);
     if (!(c[2] > 0.0)) cfg.fail("walls.cavity", "the radius must be positive");
     const dem::Vec2 centre{c[0], c[1]};
     const double r0 = c[2];
@@ -453,7 +446,7 @@ DemSystemBuild build_dem_system(const Config& cfg, const std::vector<dem::Wall>*
     }
     walls.push_back(dem::Wall::circle(centre, r0));
     if (cfg.given("walls.cavity_shrink")) {
-      const std::vector<double> t = list_of(cfg, "walls.cavity_shrink", 2);
+      const std::vector<double> t = detail::fixed_list(cfg, "walls.cavity_shrink", 2);
       if (!(t[0] >= 0.0 && t[1] > t[0])) cfg.fail("walls.cavity_shrink", "needs 0 <= t_start < t_end");
       const std::size_t index = walls.size() - 1;
       const double t0 = t[0], t1 = t[1], rate = -r0 / (t1 - t0);

@@ -7,6 +7,7 @@
 #include <limits>
 #include <memory>
 
+#include "alternatives.hpp"
 #include "bplbm/core/log.hpp"
 
 namespace bplbm::scenes {
@@ -19,9 +20,7 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 std::vector<double> point(const Config& cfg, const char* key, std::size_t n) {
   if (!cfg.given(key)) cfg.fail(key, "required by analysis.type = \"wellbore\"");
-  const std::vector<double> v = cfg.real_list(key);
-  if (v.size() != n) cfg.fail(key, format("must have %zu entries", n));
-  return v;
+  return detail::fixed_list(cfg, key, n);
 }
 
 /// |u| [m/s] of the cell holding (x, y) [m], from the rank that owns it. Collective.

@@ -150,6 +150,8 @@ class DemSystem {
 
  private:
   void refresh_bond_indices();
+  /// Particle i's radius times `factor` at constant density.
+  void resize(std::size_t i, double factor);
 
   DemParams params_;
   ContactModel contact_model_;

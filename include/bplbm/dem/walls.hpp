@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <vector>
 
 #include "bplbm/dem/vec2.hpp"
 
@@ -27,6 +28,10 @@ struct Wall {
   /// std::invalid_argument for non-finite or negative values.
   static Wall circle(Vec2 centre, double radius, double radius_rate = 0.0);
 };
+
+/// The four one-sided lines around [x0, x1] x [y0, y1], normals inward, in the order left, right, bottom,
+/// top.
+std::vector<Wall> box_walls(double x0, double y0, double x1, double y1);
 
 /// Where a disc centre sees the wall: unit normal from the wall to the centre, signed distance [m] and the
 /// velocity of the wall's surface there [m/s].
