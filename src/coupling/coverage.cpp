@@ -60,8 +60,9 @@ void Coverage::add_shares(const SolidDisc& disc, std::int32_t id, Shares& shares
   });
 }
 
-lbm::SolidCell Coverage::make_cell(std::ptrdiff_t offset, Share* list, int n,
-                                   const std::vector<SolidDisc>& discs, std::int64_t& lost) const {
+lbm::SolidCell make_solid_cell(std::ptrdiff_t offset, Share* list, int n, const std::vector<SolidDisc>& discs,
+                               const parallel::Box& box, const lbm::LocalGrid& grid, Weighting weighting,
+                               double tau, std::int64_t& lost) {
   // Largest share first, ties by disc id: the result does not depend on the order shares were added.
   std::sort(list, list + n, [](const Share& a, const Share& b) {
     return a.epsilon != b.epsilon ? a.epsilon > b.epsilon : a.solid < b.solid;
@@ -75,19 +76,24 @@ lbm::SolidCell Coverage::make_cell(std::ptrdiff_t offset, Share* list, int n,
   const double scale = sum > 1.0 ? 1.0 / sum : 1.0;
   lbm::SolidCell cell;
   cell.cell = offset;
-  const std::int64_t j = grid_.row(offset), i = grid_.column(offset);
-  const double x = static_cast<double>(box_.xs + i) + 0.5, y = static_cast<double>(box_.ys + j) + 0.5;
+  const std::int64_t j = grid.row(offset), i = grid.column(offset);
+  const double x = static_cast<double>(box.xs + i) + 0.5, y = static_cast<double>(box.ys + j) + 0.5;
   for (int k = 0; k < n; ++k) {
     const Share& s = list[k];
     const SolidDisc& d = discs[static_cast<std::size_t>(s.solid)];
     lbm::SolidSlot& slot = cell.slot[cell.slots++];
-    slot.weight = weight(weighting_, s.epsilon * scale, tau_);
+    slot.weight = weight(weighting, s.epsilon * scale, tau);
     slot.solid = s.solid;
     // Rigid-body velocity at the cell centre: U + omega x (x - x_c).
     slot.ux = d.ux - d.omega * (y - d.disc.y);
     slot.uy = d.uy + d.omega * (x - d.disc.x);
   }
   return cell;
+}
+
+lbm::SolidCell Coverage::make_cell(std::ptrdiff_t offset, Share* list, int n,
+                                   const std::vector<SolidDisc>& discs, std::int64_t& lost) const {
+  return make_solid_cell(offset, list, n, discs, box_, grid_, weighting_, tau_, lost);
 }
 
 std::vector<lbm::SolidCell> Coverage::cells(const std::vector<SolidDisc>& discs,
@@ -251,10 +257,8 @@ std::vector<lbm::SolidCell> cover(const std::vector<SolidDisc>& discs, const par
       .cells(discs, dropped);
 }
 
-std::vector<SolidForce> solid_forces(const std::vector<lbm::SolidCell>& cells,
-                                     const std::vector<SolidDisc>& discs, const parallel::Box& box,
-                                     const lbm::LocalGrid& grid, MPI_Comm comm) {
-  std::vector<double> local(3 * discs.size(), 0.0);
+void add_solid_forces(const std::vector<lbm::SolidCell>& cells, const std::vector<SolidDisc>& discs,
+                      const parallel::Box& box, const lbm::LocalGrid& grid, std::vector<double>& local) {
   for (const lbm::SolidCell& cell : cells) {
     const std::int64_t j = grid.row(cell.cell), i = grid.column(cell.cell);
     const double x = static_cast<double>(box.xs + i) + 0.5, y = static_cast<double>(box.ys + j) + 0.5;
@@ -267,6 +271,13 @@ std::vector<SolidForce> solid_forces(const std::vector<lbm::SolidCell>& cells,
       out[2] += (x - d.x) * slot.fy - (y - d.y) * slot.fx;
     }
   }
+}
+
+std::vector<SolidForce> solid_forces(const std::vector<lbm::SolidCell>& cells,
+                                     const std::vector<SolidDisc>& discs, const parallel::Box& box,
+                                     const lbm::LocalGrid& grid, MPI_Comm comm) {
+  std::vector<double> local(3 * discs.size(), 0.0);
+  add_solid_forces(cells, discs, box, grid, local);
   std::vector<double> global(local.size(), 0.0);
   MPI_Allreduce(local.data(), global.data(), static_cast<int>(local.size()), MPI_DOUBLE, MPI_SUM, comm);
   std::vector<SolidForce> forces(discs.size());

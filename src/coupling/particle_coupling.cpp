@@ -23,12 +23,6 @@ void lattice_discs(const dem::ParticleStore& p, const core::Units& u, double rat
   }
 }
 
-std::vector<SolidDisc> lattice_discs(const dem::ParticleStore& p, const core::Units& u, double ratio) {
-  std::vector<SolidDisc> discs;
-  lattice_discs(p, u, ratio, discs);
-  return discs;
-}
-
 }  // namespace
 
 ParticleCoupling::ParticleCoupling(lbm::Fluid& fluid, dem::DemSystem& system, const core::Units& units,
@@ -38,22 +32,23 @@ ParticleCoupling::ParticleCoupling(lbm::Fluid& fluid, dem::DemSystem& system, co
       units_(units),
       params_(params),
       dt_dem_(units.dt / params.substeps),
-      coverage_(lattice_discs(system.particles(), units, params.hydraulic_radius_ratio),
-                std::vector<bool>(system.particles().size(), true), fluid.decomposition().box(), fluid.grid(),
-                params.weighting, params.tau, params.cover_tolerance, params.interior_equilibrium),
+      coverage_(system.particles().size(), fluid.decomposition().box(), fluid.grid(), params.weighting,
+                params.tau, params.cover_tolerance, params.interior_equilibrium, field_),
       forces_si_(system.particles().size()) {
   if (params.substeps < 1) throw std::invalid_argument("ParticleCoupling: substeps must be >= 1");
   int open = fluid.boundaries().zou_he_nodes().empty() ? 0 : 1;
   MPI_Allreduce(MPI_IN_PLACE, &open, 1, MPI_INT, MPI_MAX, fluid.decomposition().comm());
   open_sides_ = open != 0;
+  fluid_.set_solid_field(&field_);
   cover();
 }
 
+ParticleCoupling::~ParticleCoupling() { fluid_.set_solid_field(nullptr); }
+
 void ParticleCoupling::particles_changed() {
   update_discs();
-  coverage_ =
-      Coverage(discs_, std::vector<bool>(discs_.size(), true), fluid_.decomposition().box(), fluid_.grid(),
-               params_.weighting, params_.tau, params_.cover_tolerance, params_.interior_equilibrium);
+  coverage_ = FieldCoverage(discs_.size(), fluid_.decomposition().box(), fluid_.grid(), params_.weighting,
+                            params_.tau, params_.cover_tolerance, params_.interior_equilibrium, field_);
   forces_si_.assign(discs_.size(), SolidForce{});
 }
 
@@ -63,8 +58,11 @@ void ParticleCoupling::update_discs() {
 
 void ParticleCoupling::cover() {
   update_discs();
+  coverage_.update(discs_, field_, shared_);
+  if (fluid_.field_covers_node())
+    throw std::invalid_argument("ParticleCoupling: a disc covers a pressure or velocity node");
   std::vector<lbm::SolidCell> cells = fluid_.take_solid_cells();  // reuse the storage
-  coverage_.cells_into(discs_, cells);
+  cells.swap(shared_);
   fluid_.set_solid_cells(std::move(cells));
 }
 
@@ -91,8 +89,14 @@ void ParticleCoupling::cover_checked(std::int64_t step) {
 void ParticleCoupling::exchange_and_advance(std::int64_t step) {
   const auto& dec = fluid_.decomposition();
   // The cells still carry the momentum transfer of the step just done, with the discs of cover().
-  const std::vector<SolidForce> f =
-      solid_forces(fluid_.solid_cells(), discs_, dec.box(), fluid_.grid(), dec.comm());
+  // The field's cells summed their momentum in the kernel; the listed cells are added here.
+  momentum_ = field_.momentum;
+  add_solid_forces(fluid_.solid_cells(), discs_, dec.box(), fluid_.grid(), momentum_);
+  MPI_Allreduce(MPI_IN_PLACE, momentum_.data(), static_cast<int>(momentum_.size()), MPI_DOUBLE, MPI_SUM,
+                dec.comm());
+  std::vector<SolidForce> f(discs_.size());
+  for (std::size_t d = 0; d < f.size(); ++d)
+    f[d] = {momentum_[3 * d], momentum_[3 * d + 1], momentum_[3 * d + 2]};
   dem::ParticleStore& p = system_.particles();
   const double depth = p.depth();
   for (std::size_t i = 0; i < p.size(); ++i) {

@@ -119,11 +119,19 @@ void Fluid::stream_collide() {
           }
         };
         if (forced_) {
-          stream_collide_rows<Op, true>(src, dst, g, 0, g.ym, op, fx, fy);
+          if (solid_field_ != nullptr) {
+            stream_collide_rows_field<Op, true>(src, dst, g, 0, g.ym, op, fx, fy, *solid_field_);
+          } else {
+            stream_collide_rows<Op, true>(src, dst, g, 0, g.ym, op, fx, fy);
+          }
           node_pass(std::true_type{});
           solid_pass(std::true_type{});
         } else {
-          stream_collide_rows<Op, false>(src, dst, g, 0, g.ym, op, fx, fy);
+          if (solid_field_ != nullptr) {
+            stream_collide_rows_field<Op, false>(src, dst, g, 0, g.ym, op, fx, fy, *solid_field_);
+          } else {
+            stream_collide_rows<Op, false>(src, dst, g, 0, g.ym, op, fx, fy);
+          }
           node_pass(std::false_type{});
           solid_pass(std::false_type{});
         }
@@ -149,6 +157,33 @@ void Fluid::set_solid_cells(std::vector<SolidCell> cells) {
       throw std::invalid_argument("Fluid: a cell covered by a solid is a Zou-He node");
   }
   solid_cells_ = std::move(cells);
+}
+
+void Fluid::set_solid_field(SolidField* field) {
+  if (field != nullptr) {
+    const std::size_t n = static_cast<std::size_t>(grid().plane);
+    if (field->code.size() != n || field->weight.size() != n)
+      throw std::invalid_argument("Fluid: the solid field does not match the lattice");
+  }
+  solid_field_ = field;
+}
+
+bool Fluid::field_covers_node() const {
+  if (solid_field_ == nullptr) return false;
+  for (const ZouHeNode& node : boundaries_.zou_he_nodes())
+    if (solid_field_->code[static_cast<std::size_t>(node.cell)] != SolidField::kNone) return true;
+  return false;
+}
+
+double Fluid::solid_weight(std::int64_t i, std::int64_t j) const {
+  double w = 0.0;
+  if (solid_field_ != nullptr) {
+    const std::size_t c = static_cast<std::size_t>(grid().index(i, j));
+    const std::int32_t code = solid_field_->code[c];
+    if (code >= 0) w = solid_field_->weight[c];
+    if (code <= -3) w = 1.0;
+  }
+  return w;
 }
 
 Moments Fluid::moments(std::int64_t i, std::int64_t j) const {

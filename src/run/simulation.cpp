@@ -152,6 +152,10 @@ void Simulation::write_fields(bool unstable) {
   const bool has_solids = settings_.solid_field;
   std::vector<double> solid(has_solids ? n : 0, 0.0);  // sum of the solid weights B per cell
   if (has_solids) {
+    if (f.solid_field() != nullptr)
+      for (std::int64_t j = 0; j < b.ym; ++j)
+        for (std::int64_t i = 0; i < b.xm; ++i)
+          solid[static_cast<std::size_t>(j * b.xm + i)] = f.solid_weight(i, j);
     for (const lbm::SolidCell& sc : f.solid_cells()) {
       const std::int64_t i = f.grid().column(sc.cell), j = f.grid().row(sc.cell);
       double w = 0.0;

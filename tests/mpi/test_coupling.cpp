@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "bplbm/coupling/coverage.hpp"
+#include "bplbm/coupling/field_coverage.hpp"
 #include "bplbm/lbm/fluid.hpp"
 #include "bplbm/parallel/decomposition.hpp"
 
@@ -19,8 +20,8 @@ constexpr std::int64_t kNx = 40, kNy = 30;
 constexpr double kTau = 0.7;
 
 struct Result {
-  std::vector<double> fields;                   // rho, ux, uy of every global cell
-  std::vector<coupling::SolidForce> forces;     // of the last step
+  std::vector<double> fields;                          // rho, ux, uy of every global cell
+  std::vector<coupling::SolidForce> forces;            // of the last step
   double momentum_before = 0.0, momentum_after = 0.0;  // x momentum of the fluid around the last step
 };
 
@@ -38,7 +39,8 @@ double fluid_momentum_x(const lbm::Fluid& fluid, MPI_Comm comm) {
   return total;
 }
 
-Result run(MPI_Comm comm, int steps, coupling::Weighting weighting, bool with_solids, bool zero_weights = false) {
+Result run(MPI_Comm comm, int steps, coupling::Weighting weighting, bool with_solids,
+           bool zero_weights = false) {
   parallel::Decomposition dec(comm, kNx, kNy, true, true);
   lbm::SideSpecs sides;
   for (auto& s : sides) s.type = lbm::SideType::kPeriodic;
@@ -47,7 +49,8 @@ Result run(MPI_Comm comm, int steps, coupling::Weighting weighting, bool with_so
   lbm::Fluid fluid(dec, params, sides);
   fluid.initialise([](std::int64_t, std::int64_t) { return lbm::Moments{1.0, 0.02, 0.0}; }, nullptr);
   // A fixed disc at the centre (over the subdomain edges of most grids) and a slowly spinning one.
-  std::vector<coupling::SolidDisc> discs = {{{20.3, 15.1, 6.4}, 0.0, 0.0, 0.0}, {{7.0, 7.5, 3.2}, 0.0, 0.0, 0.002}};
+  std::vector<coupling::SolidDisc> discs = {{{20.3, 15.1, 6.4}, 0.0, 0.0, 0.0},
+                                            {{7.0, 7.5, 3.2}, 0.0, 0.0, 0.002}};
   if (with_solids) {
     auto cells = coupling::cover(discs, dec.box(), fluid.grid(), weighting, kTau);
     if (zero_weights) {
@@ -107,11 +110,110 @@ TEST(Coupling, FieldsAndForcesDoNotDependOnTheDecomposition) {
   const Result serial_run = run(MPI_COMM_SELF, 60, coupling::Weighting::kLinear, true);
   EXPECT_EQ(parallel_run.fields, serial_run.fields);  // bitwise
   for (std::size_t d = 0; d < serial_run.forces.size(); ++d) {
-    EXPECT_NEAR(parallel_run.forces[d].fx, serial_run.forces[d].fx, 1e-12 * std::abs(serial_run.forces[d].fx));
-    EXPECT_NEAR(parallel_run.forces[d].fy, serial_run.forces[d].fy, 1e-12 * std::abs(serial_run.forces[0].fx));
+    EXPECT_NEAR(parallel_run.forces[d].fx, serial_run.forces[d].fx,
+                1e-12 * std::abs(serial_run.forces[d].fx));
+    EXPECT_NEAR(parallel_run.forces[d].fy, serial_run.forces[d].fy,
+                1e-12 * std::abs(serial_run.forces[0].fx));
     EXPECT_NEAR(parallel_run.forces[d].torque, serial_run.forces[d].torque,
                 1e-12 * std::abs(serial_run.forces[0].fx) * 10.0);
   }
+}
+
+// Moving discs, two of them overlapping (cells of two solids, the list path), one spinning, one crossing
+// subdomain edges, with a body force: the dense field must give what the SolidCell list gives.
+std::vector<coupling::SolidDisc> moving_discs(int step) {
+  const double t = static_cast<double>(step);
+  return {{{20.3 + 0.013 * t, 15.1, 6.4}, 0.013, 0.0, 0.0},
+          {{9.0, 8.5 - 0.021 * t, 3.2}, 0.0, -0.021, 0.002},
+          {{12.0, 8.0 + 0.007 * t, 2.9}, 0.0, 0.007, -0.001},
+          {{31.0 - 0.004 * t, 24.0, 5.7}, -0.004, 0.0, 0.0005}};
+}
+
+Result run_moving(MPI_Comm comm, int steps, bool field, double tolerance, bool interior) {
+  parallel::Decomposition dec(comm, kNx, kNy, true, true);
+  lbm::SideSpecs sides;
+  for (auto& s : sides) s.type = lbm::SideType::kPeriodic;
+  lbm::FluidParams params;
+  params.collision = lbm::Trt::from_tau(kTau, 0.1875);
+  params.force_x = 1e-5;
+  lbm::Fluid fluid(dec, params, sides);
+  fluid.initialise([](std::int64_t, std::int64_t) { return lbm::Moments{1.0, 0.02, 0.01}; }, nullptr);
+  const auto w = coupling::Weighting::kNobleTorczynski;
+  std::vector<coupling::SolidDisc> discs = moving_discs(0);
+  coupling::Coverage list(discs, std::vector<bool>(discs.size(), true), dec.box(), fluid.grid(), w, kTau,
+                          tolerance, interior);
+  lbm::SolidField solid_field;
+  coupling::FieldCoverage dense(discs.size(), dec.box(), fluid.grid(), w, kTau, tolerance, interior,
+                                solid_field);
+  if (field) fluid.set_solid_field(&solid_field);
+  Result r;
+  std::vector<double> momentum;
+  for (int s = 0; s < steps; ++s) {
+    discs = moving_discs(s);
+    if (field) {
+      std::vector<lbm::SolidCell> shared;
+      dense.update(discs, solid_field, shared);
+      fluid.set_solid_cells(std::move(shared));
+    } else {
+      fluid.set_solid_cells(list.cells(discs));
+    }
+    fluid.exchange_halo();
+    fluid.fill_boundaries();
+    fluid.stream_collide();
+  }
+  momentum.assign(3 * discs.size(), 0.0);
+  if (field) momentum = solid_field.momentum;
+  coupling::add_solid_forces(fluid.solid_cells(), discs, dec.box(), fluid.grid(), momentum);
+  MPI_Allreduce(MPI_IN_PLACE, momentum.data(), static_cast<int>(momentum.size()), MPI_DOUBLE, MPI_SUM, comm);
+  for (std::size_t d = 0; d < discs.size(); ++d)
+    r.forces.push_back({momentum[3 * d], momentum[3 * d + 1], momentum[3 * d + 2]});
+  const auto& b = dec.box();
+  std::vector<double> local(static_cast<std::size_t>(3 * kNx * kNy), 0.0);
+  for (std::int64_t j = 0; j < b.ym; ++j) {
+    for (std::int64_t i = 0; i < b.xm; ++i) {
+      const lbm::Moments m = fluid.moments(i, j);
+      const std::size_t g = static_cast<std::size_t>(3 * ((b.ys + j) * kNx + b.xs + i));
+      local[g] = m.rho;
+      local[g + 1] = m.ux;
+      local[g + 2] = m.uy;
+    }
+  }
+  r.fields.resize(local.size());
+  MPI_Allreduce(local.data(), r.fields.data(), static_cast<int>(local.size()), MPI_DOUBLE, MPI_SUM, comm);
+  if (field) fluid.set_solid_field(nullptr);
+  return r;
+}
+
+TEST(Coupling, DenseFieldGivesWhatTheCellListGives) {
+  for (const double tolerance : {0.0, 0.05}) {
+    for (const bool interior : {false, true}) {
+      const Result a = run_moving(MPI_COMM_WORLD, 40, false, tolerance, interior);
+      const Result b = run_moving(MPI_COMM_WORLD, 40, true, tolerance, interior);
+      // The same rule, with the equilibria made by opposite pairs and the TRT collision fused (and GCC's
+      // FMA contraction, C++'s default, differs between the paths): equal to round-off, not bitwise.
+      ASSERT_EQ(a.fields.size(), b.fields.size());
+      for (std::size_t q = 0; q < a.fields.size(); ++q)
+        ASSERT_NEAR(a.fields[q], b.fields[q], 1e-13) << "tolerance " << tolerance << " interior " << interior;
+      for (std::size_t d = 0; d < a.forces.size(); ++d) {
+        const double scale = std::abs(a.forces[d].fx) + std::abs(a.forces[d].fy);
+        EXPECT_GT(scale, 0.0);
+        EXPECT_NEAR(a.forces[d].fx, b.forces[d].fx, 1e-12 * scale);
+        EXPECT_NEAR(a.forces[d].fy, b.forces[d].fy, 1e-12 * scale);
+        EXPECT_NEAR(a.forces[d].torque, b.forces[d].torque, 1e-11 * scale * 10.0);
+      }
+    }
+  }
+}
+
+TEST(Coupling, DenseFieldDoesNotDependOnTheDecomposition) {
+  const Result parallel_run = run_moving(MPI_COMM_WORLD, 40, true, 0.0, false);
+  const Result serial_run = run_moving(MPI_COMM_SELF, 40, true, 0.0, false);
+  // Every cell runs the same vector code wherever a subdomain starts, but GCC contracts a * b + c into FMAs
+  // differently in the fluid-only runs (Trt::collide) and in the fused collision of runs with a grain's
+  // edge, so a fluid cell beside a grain may round differently on another decomposition.
+  ASSERT_EQ(parallel_run.fields.size(), serial_run.fields.size());
+  for (std::size_t q = 0; q < serial_run.fields.size(); ++q)
+    ASSERT_NEAR(parallel_run.fields[q], serial_run.fields[q], 1e-13);
 }
 
 }  // namespace

@@ -30,6 +30,19 @@ struct SolidDisc {
   double ux = 0.0, uy = 0.0, omega = 0.0;
 };
 
+/// One solid's fraction of a cell.
+struct Share {
+  double epsilon;
+  std::int32_t solid;
+};
+
+/// The partially saturated cell at plane offset `offset` from its `n` shares in `list` (sorted here,
+/// largest first, ties by solid id; at most lbm::SolidCell::kSlots kept, the rest counted in `lost`;
+/// fractions scaled down to add up to at most 1), with the solids' rigid-body velocities at the cell centre.
+lbm::SolidCell make_solid_cell(std::ptrdiff_t offset, Share* list, int n, const std::vector<SolidDisc>& discs,
+                               const parallel::Box& box, const lbm::LocalGrid& grid, Weighting weighting,
+                               double tau, std::int64_t& lost);
+
 /// Coverage of this rank's owned box by fixed and moving discs (SPEC §4): the solid fractions of the fixed
 /// discs are computed once, those of the moving discs at every cells() call. Not collective.
 class Coverage {
@@ -53,10 +66,6 @@ class Coverage {
                   std::int64_t* dropped = nullptr) const;
 
  private:
-  struct Share {
-    double epsilon;
-    std::int32_t solid;
-  };
   using Shares = std::map<std::ptrdiff_t, std::vector<Share>>;  // ordered by cell: independent of disc order
   void add_shares(const SolidDisc& disc, std::int32_t id, Shares& shares) const;
   /// One covered cell from its `n` shares in `list` (sorted here; at most kSlots kept, the rest counted in
@@ -118,6 +127,10 @@ std::vector<lbm::SolidCell> cover(const std::vector<SolidDisc>& discs, const par
 struct SolidForce {
   double fx = 0.0, fy = 0.0, torque = 0.0;
 };
+/// The local part of solid_forces(): adds each slot's momentum, and its torque about the disc centre, into
+/// `out` (3 per disc: fx, fy, torque). Not collective.
+void add_solid_forces(const std::vector<lbm::SolidCell>& cells, const std::vector<SolidDisc>& discs,
+                      const parallel::Box& box, const lbm::LocalGrid& grid, std::vector<double>& out);
 std::vector<SolidForce> solid_forces(const std::vector<lbm::SolidCell>& cells,
                                      const std::vector<SolidDisc>& discs, const parallel::Box& box,
                                      const lbm::LocalGrid& grid, MPI_Comm comm);

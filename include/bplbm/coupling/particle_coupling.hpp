@@ -10,6 +10,7 @@
 
 #include "bplbm/core/units.hpp"
 #include "bplbm/coupling/coverage.hpp"
+#include "bplbm/coupling/field_coverage.hpp"
 #include "bplbm/dem/dem_system.hpp"
 #include "bplbm/lbm/fluid.hpp"
 
@@ -31,6 +32,9 @@ class ParticleCoupling {
   /// Every particle of `system` is coupled (moving). Covers the fluid's cells at once. Collective.
   ParticleCoupling(lbm::Fluid& fluid, dem::DemSystem& system, const core::Units& units,
                    const ParticleCouplingParams& params);
+  ~ParticleCoupling();
+  ParticleCoupling(const ParticleCoupling&) = delete;
+  ParticleCoupling& operator=(const ParticleCoupling&) = delete;
 
   /// Covers the fluid's owned cells with the discs as they are now (positions, velocities). Throws
   /// std::invalid_argument when a disc covers a pressure or velocity boundary node. Not collective.
@@ -52,7 +56,7 @@ class ParticleCoupling {
   const std::vector<SolidDisc>& discs() const { return discs_; }
   /// Fluid force [N] and torque [N m] on each disc from the last exchange_and_advance().
   const std::vector<SolidForce>& fluid_forces() const { return forces_si_; }
-  const Coverage& coverage() const { return coverage_; }
+  const FieldCoverage& coverage() const { return coverage_; }
   double dem_time_step() const { return dt_dem_; }
 
  private:
@@ -64,7 +68,10 @@ class ParticleCoupling {
   ParticleCouplingParams params_;
   double dt_dem_;
   bool open_sides_ = false;  // the lattice has Zou-He nodes somewhere (same on every rank)
-  Coverage coverage_;
+  lbm::SolidField field_;    // the discs' cells as the lattice reads them (the fluid points at it)
+  FieldCoverage coverage_;
+  std::vector<lbm::SolidCell> shared_;  // scratch: cells of several discs
+  std::vector<double> momentum_;        // scratch: the local force sums
   std::vector<SolidDisc> discs_;
   std::vector<SolidForce> forces_si_;
 };

@@ -2,9 +2,9 @@
 // allocation. Each operator maps the pre-collision populations of one cell to post-collision ones in place.
 // Populations are stored shifted by their weights, f~_k = f_k - w_k (so rho = 1 + sum f~): the sums then add
 // small numbers, which keeps mass conserved to round-off over long runs. The body force (fx, fy) is in
-// lattice units (force per cell volume), and the velocity used in the equilibrium is u = (sum f e + F/2) / rho.
-// T is double or a GCC vector of doubles (one lane per cell, see stream_collide.hpp); the same operations run
-// in the same order either way, so a cell's result does not depend on which path computed it.
+// lattice units (force per cell volume), and the velocity used in the equilibrium is u = (sum f e + F/2) /
+// rho. T is double or a GCC vector of doubles (one lane per cell, see stream_collide.hpp); the same
+// operations run in the same order either way, so a cell's result does not depend on which path computed it.
 #pragma once
 
 #include "bplbm/lbm/d2q9.hpp"
@@ -16,7 +16,7 @@ struct Bgk {
   double omega;
 
   template <bool kForced, class T>
-  inline void collide(T* f, double fx, double fy) const {
+  [[gnu::always_inline]] inline void collide(T* f, double fx, double fy) const {
     using namespace d2q9;
     const T drho = f[0] + f[1] + f[2] + f[3] + f[4] + f[5] + f[6] + f[7] + f[8];
     const T rho = 1.0 + drho;
@@ -61,7 +61,7 @@ struct Trt {
   }
 
   template <bool kForced, class T>
-  inline void collide(T* f, double fx, double fy) const {
+  [[gnu::always_inline]] inline void collide(T* f, double fx, double fy) const {
     using namespace d2q9;
     const T drho = f[0] + f[1] + f[2] + f[3] + f[4] + f[5] + f[6] + f[7] + f[8];
     const T rho = 1.0 + drho;
@@ -106,7 +106,7 @@ struct Mrt {
   double s_e, s_eps, s_q, s_nu;
 
   template <bool kForced, class T>
-  inline void collide(T* f, double fx, double fy) const {
+  [[gnu::always_inline]] inline void collide(T* f, double fx, double fy) const {
     const T drho = f[0] + f[1] + f[2] + f[3] + f[4] + f[5] + f[6] + f[7] + f[8];
     const T rho = 1.0 + drho;
     const T axis = f[1] + f[2] + f[3] + f[4];

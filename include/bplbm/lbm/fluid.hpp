@@ -14,6 +14,7 @@
 #include "bplbm/lbm/halo.hpp"
 #include "bplbm/lbm/populations.hpp"
 #include "bplbm/lbm/solid_cells.hpp"
+#include "bplbm/lbm/solid_field.hpp"
 #include "bplbm/parallel/decomposition.hpp"
 
 namespace bplbm::lbm {
@@ -76,6 +77,16 @@ class Fluid {
   /// Hands the covered cells back (leaving none), so that their storage can be refilled and set again.
   std::vector<SolidCell> take_solid_cells() { return std::move(solid_cells_); }
   const std::vector<SolidCell>& solid_cells() const { return solid_cells_; }
+  /// Uses `field` (not owned; nullptr: none) in the bulk stream-collide for the cells of one solid; its
+  /// per-cell arrays must have grid().plane entries (std::invalid_argument). The SolidCell list still
+  /// applies after it (cells of several solids, fixed obstacles).
+  void set_solid_field(SolidField* field);
+  const SolidField* solid_field() const { return solid_field_; }
+  /// Whether the field covers a Zou-He node (a scene error). Not collective.
+  bool field_covers_node() const;
+  /// The field's weight B of owned cell (i, j): 0 outside solids, 1 in deep interiors. Listed cells are
+  /// not included (see solid_cells()).
+  double solid_weight(std::int64_t i, std::int64_t j) const;
   /// Replaces the sponge layer of this rank's owned cells (applied last in stream_collide()).
   void set_sponge(Sponge sponge) { sponge_ = std::move(sponge); }
 
@@ -104,6 +115,7 @@ class Fluid {
   PopulationHalo halo_;
   BoundaryConditions boundaries_;
   std::vector<SolidCell> solid_cells_;
+  SolidField* solid_field_ = nullptr;
   Sponge sponge_;
   bool forced_ = false;
 };

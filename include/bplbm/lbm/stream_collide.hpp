@@ -14,6 +14,7 @@
 
 #include "bplbm/lbm/d2q9.hpp"
 #include "bplbm/lbm/populations.hpp"
+#include "bplbm/lbm/solid_field.hpp"
 
 namespace bplbm::lbm {
 
@@ -32,8 +33,9 @@ inline void pull(const ConstPlanes& src, std::ptrdiff_t c, std::ptrdiff_t stride
 
 /// Eight doubles as one GCC vector: the kernel computes eight cells per operation (AVX-512 with
 /// -march=native, split into narrower instructions elsewhere). The collision code is the same template for
-/// double and Vec8, and with floating-point contraction off (-std=c++20) each lane rounds exactly like the
-/// scalar code, so results do not depend on where a row is cut into vectors.
+/// double and Vec8, and GCC contracts its a * b + c into FMAs (C++'s default -ffp-contract=fast) alike in
+/// both instantiations, so each lane rounds exactly like the scalar code and results do not depend on where
+/// a row is cut into vectors (regression decomposition_bitwise checks it on 1-4 ranks).
 using Vec8 = double __attribute__((vector_size(64)));
 inline constexpr int kLanes = 8;
 /// Software prefetch distance, in cells: the collision keeps the core busy long enough that hardware
@@ -78,6 +80,58 @@ void stream_collide_rows(const ConstPlanes& src, const Planes& dst, const LocalG
       op.template collide<kForced>(f, fx, fy);
       for (int k = 0; k < 9; ++k) dst[k][c] = f[k];
     }
+  }
+#if defined(__AVX512F__)
+  _mm_sfence();  // streaming stores are weakly ordered
+#endif
+}
+
+using Mask8 = std::int64_t __attribute__((vector_size(64)));
+
+/// stream_collide_rows() with a solid field: every cell collides by field_collide8() (the row's last
+/// cells, fewer than eight, padded into one vector, so every cell runs the same arithmetic wherever a
+/// subdomain cuts the rows).
+template <class Op, bool kForced>
+void stream_collide_rows_field(const ConstPlanes& src, const Planes& dst, const LocalGrid& g, std::int64_t j0,
+                               std::int64_t j1, const Op& op, double fx, double fy, SolidField& field) {
+  const auto offset = pull_offsets(g.stride);
+  for (std::int64_t j = j0; j < j1; ++j) {
+    const std::ptrdiff_t row = g.index(0, j), end = row + g.xm;
+    MomentumRun<Vec8> run;
+    std::ptrdiff_t c = row;
+    for (; c + kLanes <= end; c += kLanes) {
+      __builtin_prefetch(field.code.data() + c + kPrefetchCells, 0, 0);
+      if (field_is_fluid8(field, c)) {  // as stream_collide_rows()
+        Vec8 f[9];
+        for (int k = 0; k < 9; ++k) {
+          f[k] = load8(src[k] + c + offset[k]);
+          __builtin_prefetch(src[k] + c + offset[k] + kPrefetchCells, 0, 0);
+        }
+        op.template collide<kForced>(f, fx, fy);
+        for (int k = 0; k < 9; ++k) stream8(dst[k] + c, f[k]);
+        continue;
+      }
+      Vec8 f[9];
+      for (int k = 0; k < 9; ++k) {
+        f[k] = load8(src[k] + c + offset[k]);
+        __builtin_prefetch(src[k] + c + offset[k] + kPrefetchCells, 0, 0);  // a hint: never faults
+      }
+      __builtin_prefetch(field.weight.data() + c + kPrefetchCells, 0, 0);
+      field_collide8<Vec8, Mask8, Op, kForced>(f, op, fx, fy, field, run, c, c - row, j, kLanes);
+      for (int k = 0; k < 9; ++k) stream8(dst[k] + c, f[k]);
+    }
+    if (c < end) {
+      const int n = static_cast<int>(end - c);
+      Vec8 f[9];
+      for (int k = 0; k < 9; ++k) {
+        f[k] = Vec8{};
+        for (int l = 0; l < n; ++l) f[k][l] = src[k][c + l + offset[k]];
+      }
+      field_collide8<Vec8, Mask8, Op, kForced>(f, op, fx, fy, field, run, c, c - row, j, n);
+      for (int k = 0; k < 9; ++k)
+        for (int l = 0; l < n; ++l) dst[k][c + l] = f[k][l];
+    }
+    run.flush(field);
   }
 #if defined(__AVX512F__)
   _mm_sfence();  // streaming stores are weakly ordered

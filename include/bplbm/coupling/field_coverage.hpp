@@ -1,0 +1,72 @@
+// Coverage of a rank's owned box by many moving discs as a dense solid field (lbm::SolidField, SPEC §4,
+// §7): the per-cell codes and weights are kept between steps and changed only where a disc's solid
+// fractions were computed anew; each disc's velocity goes to the field every step and the kernel makes the
+// cell velocities from it. Cells covered by two or more discs become SolidCells of the list path, built
+// anew every step. The field holds what Coverage::cells() would give for the same discs, tolerance and
+// interior rule, cell for cell. Not collective.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <vector>
+
+#include "bplbm/coupling/coverage.hpp"
+#include "bplbm/lbm/solid_field.hpp"
+
+namespace bplbm::coupling {
+
+class FieldCoverage {
+ public:
+  /// `solids` discs, all moving. `tolerance` and `interior` as for Coverage. `field` is sized and cleared
+  /// here (every cell kNone).
+  FieldCoverage(std::size_t solids, const parallel::Box& box, const lbm::LocalGrid& grid, Weighting weighting,
+                double tau, double tolerance, bool interior, lbm::SolidField& field);
+
+  /// Brings `field` up to date with `discs` (the same count as at construction) and puts the cells of
+  /// several discs into `shared` (cleared first, in cell order); the field's momentum is zeroed. Shares
+  /// beyond lbm::SolidCell::kSlots are dropped and counted in `dropped`.
+  void update(const std::vector<SolidDisc>& discs, lbm::SolidField& field,
+              std::vector<lbm::SolidCell>& shared, std::int64_t* dropped = nullptr);
+
+  /// Discs whose fractions were computed anew / reused, over all update() calls.
+  std::int64_t recomputed() const { return recomputed_; }
+  std::int64_t reused() const { return reused_; }
+
+ private:
+  struct Entry {
+    std::ptrdiff_t offset;
+    double epsilon;
+    bool deep;  // the cell and its 8 neighbours lie wholly inside the disc
+  };
+  struct Cached {
+    double x = 0.0, y = 0.0, r = -1.0;  // r < 0: none yet
+    std::vector<Entry> cells;           // in plane order
+  };
+  void compute(const Disc& disc, std::vector<Entry>& out) const;
+  void add(std::ptrdiff_t offset, std::int32_t id, double epsilon, bool deep);
+  void remove(std::ptrdiff_t offset, std::int32_t id);
+  void touch(std::ptrdiff_t offset);
+  /// The fraction of solid `id` in cell `offset`, from its cached position.
+  Entry entry_of(std::int32_t id, std::ptrdiff_t offset) const;
+
+  parallel::Box box_;
+  lbm::LocalGrid grid_;
+  Weighting weighting_;
+  double tau_;
+  double tolerance_;
+  bool interior_;
+  // Per plane offset: how many discs cover the cell, the XOR of (id + 1) over them (so the one disc of a
+  // cell covered once), and the last disc added with its fraction (reused when that disc is the one).
+  std::vector<std::uint16_t> count_;
+  std::vector<std::int32_t> key_;
+  std::vector<std::int32_t> last_id_;
+  std::vector<Entry> last_;
+  std::vector<char> dirty_flag_;
+  std::vector<std::ptrdiff_t> dirty_;
+  std::map<std::ptrdiff_t, std::vector<std::int32_t>> members_;  // cells of two or more discs
+  std::vector<Cached> cache_;
+  std::vector<Entry> scratch_;
+  std::int64_t recomputed_ = 0, reused_ = 0;
+};
+
+}  // namespace bplbm::coupling

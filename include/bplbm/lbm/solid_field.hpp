@@ -1,0 +1,276 @@
+// The covered cells of many moving solids as a dense field (SPEC §4, §7): per cell a code (no solid, one
+// solid's partially saturated cell, one solid's deep interior, or "listed") and the weight B, read by the
+// bulk stream-collide kernel itself, so that a packing's covered cells cost one pass over the populations
+// instead of a second pass over a list of SolidCells. The solid velocity at a cell is made in the kernel
+// from the solid's rigid motion (U + omega x (x - x_c)), and the momentum each solid receives is summed
+// there too. Cells shared by several solids are "listed": they go through the general SolidCell path of
+// solid_cells.hpp after the bulk (the bulk's result for them is overwritten).
+//
+// For a cell of one solid the rule is that of partially_saturated_collide() and interior_collide(), with
+// the equilibria computed by opposite pairs: the field path and the list path agree to round-off
+// (tests/mpi/test_coupling.cpp). Kernel header: no MPI, no I/O, no allocation.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <type_traits>
+#include <vector>
+
+#include "bplbm/lbm/collision.hpp"
+#include "bplbm/lbm/d2q9.hpp"
+
+namespace bplbm::lbm {
+
+struct SolidField {
+  static constexpr std::int32_t kNone = -1;    // no solid
+  static constexpr std::int32_t kListed = -2;  // in the SolidCell list (several solids)
+  /// Code of a deep interior cell of solid `id` (SolidCell::interior): -3 - id.
+  static constexpr std::int32_t interior_code(std::int32_t id) { return -3 - id; }
+  static constexpr std::int32_t interior_id(std::int32_t code) { return -3 - code; }
+
+  // Per plane offset (LocalGrid::plane entries): code (>= 0: the solid's partially saturated cell) and B.
+  std::vector<std::int32_t> code;
+  std::vector<double> weight;
+  std::int64_t xs = 0, ys = 0;  // global index of owned cell (0, 0): cell centres are xs + i + 1/2
+  // Per solid, lattice units: centre, velocity, angular velocity.
+  std::vector<double> x, y, ux, uy, omega;
+  // Per solid, out: (fx, fy, torque about the centre) added up by every stream_collide() over its cells.
+  std::vector<double> momentum;
+};
+
+namespace detail {
+
+/// equilibrium_shifted() for doubles or GCC vectors, with the same operations in the same order.
+template <class T>
+[[gnu::always_inline]] inline T equilibrium_shifted_t(int k, T rho, T ux, T uy) {
+  using namespace d2q9;
+  const T eu = static_cast<double>(kEx[k]) * ux + static_cast<double>(kEy[k]) * uy;
+  return kWeight[k] * ((rho - 1.0) + rho * (3.0 * eu + 4.5 * eu * eu - 1.5 * (ux * ux + uy * uy)));
+}
+
+/// All nine shifted equilibria at once, by opposite pairs (f_k^eq and f_-k^eq share their symmetric part):
+/// about half the operations of nine equilibrium_shifted() calls, equal to them to round-off.
+template <class T>
+[[gnu::always_inline]] inline void equilibria_t(T rho, T ux, T uy, T* eq) {
+  using namespace d2q9;
+  const T usq = 1.5 * (ux * ux + uy * uy);
+  const T base = rho - 1.0;
+  const T rho3 = 3.0 * rho, rho45 = 4.5 * rho;
+  eq[0] = kW0 * (base - rho * usq);
+  auto pair = [&](int k, int o, double w, T eu) {
+    const T sym = base + (rho45 * eu * eu - rho * usq);
+    const T anti = rho3 * eu;
+    eq[k] = w * (sym + anti);
+    eq[o] = w * (sym - anti);
+  };
+  pair(1, 3, kW1, ux);
+  pair(2, 4, kW1, uy);
+  pair(5, 7, kW2, ux + uy);
+  pair(6, 8, kW2, uy - ux);
+}
+
+}  // namespace detail
+
+/// Whether the eight cells from plane offset c hold no solid of the field (none or listed).
+inline bool field_is_fluid8(const SolidField& field, std::ptrdiff_t c) {
+  std::int32_t code[8];
+  __builtin_memcpy(code, &field.code[static_cast<std::size_t>(c)], sizeof(code));
+  unsigned solid = 0;
+  for (int l = 0; l < 8; ++l) solid |= static_cast<unsigned>(static_cast<std::uint32_t>(code[l] + 2) > 1u);
+  return solid == 0;
+}
+
+/// The momentum of consecutive vectors of one solid, summed lane-wise before it is added to the solid's
+/// (one horizontal sum per run of a solid instead of one per vector).
+template <class V>
+struct MomentumRun {
+  std::int32_t solid = -1;
+  V fx{}, fy{}, torque{};
+  void flush(SolidField& field) {
+    if (solid < 0) return;
+    double sx = 0.0, sy = 0.0, st = 0.0;
+    for (int l = 0; l < static_cast<int>(sizeof(V) / sizeof(double)); ++l) {
+      sx += fx[l];
+      sy += fy[l];
+      st += torque[l];
+    }
+    double* out = &field.momentum[3 * static_cast<std::size_t>(solid)];
+    out[0] += sx;
+    out[1] += sy;
+    out[2] += st;
+    solid = -1;
+    fx = fy = torque = V{};
+  }
+};
+
+/// Collides eight cells in lanes of `f` (pre-collision in, post-collision out) with the field: lanes of
+/// no solid (and listed lanes) get the fluid collision, partially saturated lanes the rule of
+/// partially_saturated_collide() for one slot, interior lanes that of interior_collide(). `c` is the plane
+/// offset of lane 0, (i0, j) its local cell; lanes >= `lanes` are padding (their code is taken as none).
+/// Each lane's populations depend on its own cell only (never on which cells share the vector), so they do
+/// not depend on the decomposition; the momentum sums do, to round-off. For TRT the fluid collision is
+/// fused into the pass over the directions (it shares the fluid equilibria); other models collide apart.
+template <class V, class M, class Op, bool kForced>
+[[gnu::always_inline]] inline void field_collide8(V* f, const Op& op, double fx, double fy, SolidField& field,
+                                                  MomentumRun<V>& run, std::ptrdiff_t c, std::int64_t i0,
+                                                  std::int64_t j, int lanes) {
+  using namespace d2q9;
+  std::int32_t code[8];
+  if (lanes == 8) {
+    __builtin_memcpy(code, &field.code[static_cast<std::size_t>(c)], sizeof(code));
+  } else {
+    for (int l = 0; l < 8; ++l)
+      code[l] = l < lanes ? field.code[static_cast<std::size_t>(c + l)] : SolidField::kNone;
+  }
+  unsigned solid_bits = 0, inner_bits = 0;
+  for (int l = 0; l < 8; ++l) {
+    solid_bits |= static_cast<unsigned>(static_cast<std::uint32_t>(code[l] + 2) > 1u) << l;
+    inner_bits |= static_cast<unsigned>(code[l] <= -3) << l;
+  }
+  if (solid_bits == 0) {
+    op.template collide<kForced>(f, fx, fy);
+    return;
+  }
+  // The solid of each lane (-1: none), and whether all solid lanes belong to one solid.
+  std::int32_t id[8];
+  std::int32_t lo = 0x7fffffff, hi = -1;
+  for (int l = 0; l < 8; ++l) {
+    id[l] = code[l] >= 0 ? code[l] : (code[l] <= -3 ? SolidField::interior_id(code[l]) : -1);
+    const bool s = (solid_bits >> l) & 1u;
+    lo = s && id[l] < lo ? id[l] : lo;
+    hi = s && id[l] > hi ? id[l] : hi;
+  }
+  const bool single = lo == hi;
+  const double y = static_cast<double>(field.ys + j) + 0.5;
+  const double x0 = static_cast<double>(field.xs + i0) + 0.5;
+  const V x = x0 + V{0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0};
+  // Solid velocity at each lane's cell centre: U + omega x (x - x_c).
+  V usx, usy;
+  if (single) {
+    const std::size_t s = static_cast<std::size_t>(lo);
+    usx = V{} + (field.ux[s] - field.omega[s] * (y - field.y[s]));
+    usy = field.uy[s] + field.omega[s] * (x - field.x[s]);
+  } else {
+    for (int l = 0; l < 8; ++l) {
+      const std::size_t s = static_cast<std::size_t>(id[l] < 0 ? lo : id[l]);
+      usx[l] = field.ux[s] - field.omega[s] * (y - field.y[s]);
+      usy[l] = field.uy[s] + field.omega[s] * (x[l] - field.x[s]);
+    }
+  }
+  const V drho = f[0] + f[1] + f[2] + f[3] + f[4] + f[5] + f[6] + f[7] + f[8];
+  const V rho = 1.0 + drho;
+  if (inner_bits == 0xffu) {  // a run of deep interior: equilibrium, no momentum
+    detail::equilibria_t(rho, usx, usy, f);
+    return;
+  }
+  V w, inner;
+  alignas(64) double innera[8];
+  for (int l = 0; l < 8; ++l) innera[l] = static_cast<double>((inner_bits >> l) & 1u);
+  __builtin_memcpy(&inner, innera, sizeof(V));
+  if (lanes == 8) {
+    __builtin_memcpy(&w, &field.weight[static_cast<std::size_t>(c)], sizeof(V));
+  } else {
+    for (int l = 0; l < 8; ++l) w[l] = l < lanes ? field.weight[static_cast<std::size_t>(c + l)] : 0.0;
+  }
+  // w is 0 in fluid and listed lanes and 1 in interior lanes (the field stores it so); interior lanes
+  // take eq_s below.
+  const M is_inner = inner != 0.0;
+  const V pre[kQ] = {f[0], f[1], f[2], f[3], f[4], f[5], f[6], f[7], f[8]};
+  const V inv_rho = 1.0 / rho;
+  V ux = (pre[1] - pre[3] + pre[5] - pre[6] - pre[7] + pre[8]) * inv_rho;
+  V uy = (pre[2] - pre[4] + pre[5] + pre[6] - pre[7] - pre[8]) * inv_rho;
+  if constexpr (kForced) {
+    ux += 0.5 * fx * inv_rho;
+    uy += 0.5 * fy * inv_rho;
+  }
+  constexpr bool kFused = std::is_same_v<Op, Trt>;
+  if constexpr (!kFused) {
+    bool all_solid = true;
+    for (int l = 0; l < 8; ++l) all_solid = all_solid && w[l] == 1.0;
+    if (!all_solid) op.template collide<kForced>(f, fx, fy);  // f: the fluid collision
+  }
+  // Omega^S_k = f_-k - f_k + f_k^eq(rho, U_s) - f_-k^eq(rho, u), by opposite pairs (the equilibria made
+  // on the fly, which keeps the kernel within the vector registers).
+  const V usq_s = 1.5 * (usx * usx + usy * usy), usq_f = 1.5 * (ux * ux + uy * uy);
+  const V one_w = 1.0 - w;
+  const V uf = ux * fx + uy * fy;
+  auto blend = [&](int k, const V& fluid_delta, const V& omega_s, const V& eq_s_k) {
+    const V out = pre[k] + one_w * fluid_delta + w * omega_s;
+    f[k] = is_inner ? eq_s_k : out;
+  };
+  {
+    const V eq_s0 = kW0 * (drho - rho * usq_s), eq_f0 = kW0 * (drho - rho * usq_f);
+    V out;
+    if constexpr (kFused) {
+      out = pre[0] + one_w * (op.omega_plus * (eq_f0 - pre[0]));
+      if constexpr (kForced) out += one_w * ((1.0 - 0.5 * op.omega_plus) * kW0 * (-3.0 * uf));
+    } else {
+      out = pre[0] + one_w * (f[0] - pre[0]);
+    }
+    out += w * (eq_s0 - eq_f0);
+    f[0] = is_inner ? eq_s0 : out;
+  }
+  V mx{}, my{};
+  auto pair = [&](int k, int o, double wk, const V& eu_s, const V& eu_f, double ex, double ey) {
+    // The fluid equilibria as Trt::collide() makes them (so that fluid lanes match it bit for bit).
+    const V eq_plus = wk * (drho + rho * (4.5 * eu_f * eu_f - usq_f));
+    const V eq_minus = wk * rho * 3.0 * eu_f;
+    const V eqs_plus = wk * (drho + rho * (4.5 * eu_s * eu_s - usq_s));
+    const V eqs_minus = wk * rho * 3.0 * eu_s;
+    const V eq_s_k = eqs_plus + eqs_minus, eq_s_o = eqs_plus - eqs_minus;
+    const V eq_f_k = eq_plus + eq_minus, eq_f_o = eq_plus - eq_minus;
+    const V d = pre[o] - pre[k];
+    const V omega_k = d + eq_s_k - eq_f_o, omega_o = (eq_s_o - eq_f_k) - d;
+    V delta_k, delta_o;
+    if constexpr (kFused) {
+      // TRT on the pair: symmetric and antisymmetric parts relaxed apart (collision.hpp).
+      const V f_plus = 0.5 * (pre[k] + pre[o]), f_minus = 0.5 * (pre[k] - pre[o]);
+      V d_plus = op.omega_plus * (eq_plus - f_plus);
+      V d_minus = op.omega_minus * (eq_minus - f_minus);
+      if constexpr (kForced) {
+        const double ef = ex * fx + ey * fy;
+        d_plus += (1.0 - 0.5 * op.omega_plus) * wk * (9.0 * eu_f * ef - 3.0 * uf);
+        d_minus += (1.0 - 0.5 * op.omega_minus) * wk * 3.0 * ef;
+      }
+      delta_k = d_plus + d_minus;
+      delta_o = d_plus - d_minus;
+    } else {
+      delta_k = f[k] - pre[k];
+      delta_o = f[o] - pre[o];
+    }
+    blend(k, delta_k, omega_k, eq_s_k);
+    blend(o, delta_o, omega_o, eq_s_o);
+    const V diff = omega_k - omega_o;  // e_-k = -e_k
+    if (ex != 0.0) mx += ex * diff;
+    if (ey != 0.0) my += ey * diff;
+  };
+  pair(1, 3, kW1, usx, ux, 1.0, 0.0);
+  pair(2, 4, kW1, usy, uy, 0.0, 1.0);
+  pair(5, 7, kW2, usx + usy, ux + uy, 1.0, 1.0);
+  pair(6, 8, kW2, usy - usx, uy - ux, -1.0, 1.0);
+  // Momentum to the solids: -B sum_k Omega_k e_k per psm lane (w = 0 in fluid lanes; interior lanes
+  // masked out).
+  const V wm = is_inner ? V{} : w;
+  const V gx = -wm * mx, gy = -wm * my;
+  if (single) {
+    const std::size_t s = static_cast<std::size_t>(lo);
+    if (run.solid != lo) {
+      run.flush(field);
+      run.solid = lo;
+    }
+    run.fx += gx;
+    run.fy += gy;
+    run.torque += (x - field.x[s]) * gy - (y - field.y[s]) * gx;
+  } else {
+    for (int l = 0; l < 8; ++l) {
+      if (code[l] < 0) continue;
+      const std::size_t s = static_cast<std::size_t>(code[l]);
+      double* out = &field.momentum[3 * s];
+      out[0] += gx[l];
+      out[1] += gy[l];
+      out[2] += (x[l] - field.x[s]) * gy[l] - (y - field.y[s]) * gx[l];
+    }
+  }
+}
+
+}  // namespace bplbm::lbm

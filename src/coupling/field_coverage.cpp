@@ -1,0 +1,186 @@
+#include "bplbm/coupling/field_coverage.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace bplbm::coupling {
+
+FieldCoverage::FieldCoverage(std::size_t solids, const parallel::Box& box, const lbm::LocalGrid& grid,
+                             Weighting weighting, double tau, double tolerance, bool interior,
+                             lbm::SolidField& field)
+    : box_(box),
+      grid_(grid),
+      weighting_(weighting),
+      tau_(tau),
+      tolerance_(tolerance),
+      interior_(interior),
+      cache_(solids) {
+  if (!(tolerance >= 0.0)) throw std::invalid_argument("FieldCoverage: the tolerance must be >= 0");
+  const std::size_t n = static_cast<std::size_t>(grid.plane);
+  count_.assign(n, 0);
+  key_.assign(n, 0);
+  last_id_.assign(n, -1);
+  last_.assign(n, Entry{0, 0.0, false});
+  dirty_flag_.assign(n, 0);
+  field.code.assign(n, lbm::SolidField::kNone);
+  field.weight.assign(n, 0.0);
+  field.xs = box.xs;
+  field.ys = box.ys;
+  for (std::vector<double>* v : {&field.x, &field.y, &field.ux, &field.uy, &field.omega})
+    v->assign(solids, 0.0);
+  field.momentum.assign(3 * solids, 0.0);
+}
+
+void FieldCoverage::compute(const Disc& disc, std::vector<Entry>& out) const {
+  out.clear();
+  const CellRange range = covered_cells(disc);
+  const std::int64_t i0 = std::max(range.i0, box_.xs), i1 = std::min(range.i1, box_.xs + box_.xm);
+  const std::int64_t j0 = std::max(range.j0, box_.ys), j1 = std::min(range.j1, box_.ys + box_.ym);
+  // Deep interior: the cell and its 8 neighbours lie wholly inside (centre distance + 1.5 sqrt 2 <= r).
+  const double deep = disc.r - 1.5 * std::sqrt(2.0);
+  const double deep2 = deep > 0.0 ? deep * deep : -1.0;
+  for (std::int64_t gj = j0; gj < j1; ++gj) {
+    for (std::int64_t gi = i0; gi < i1; ++gi) {
+      const std::ptrdiff_t offset = grid_.index(gi - box_.xs, gj - box_.ys);
+      const double dx = static_cast<double>(gi) + 0.5 - disc.x;
+      const double dy = static_cast<double>(gj) + 0.5 - disc.y;
+      if (dx * dx + dy * dy <= deep2) {
+        out.push_back({offset, 1.0, true});
+        continue;
+      }
+      const double eps = cell_solid_fraction(gi, gj, disc);
+      if (eps > 0.0) out.push_back({offset, eps, false});
+    }
+  }
+}
+
+FieldCoverage::Entry FieldCoverage::entry_of(std::int32_t id, std::ptrdiff_t offset) const {
+  const Cached& c = cache_[static_cast<std::size_t>(id)];
+  const Disc disc{c.x, c.y, c.r};
+  const std::int64_t gi = box_.xs + grid_.column(offset), gj = box_.ys + grid_.row(offset);
+  const double deep = disc.r - 1.5 * std::sqrt(2.0);
+  const double deep2 = deep > 0.0 ? deep * deep : -1.0;
+  const double dx = static_cast<double>(gi) + 0.5 - disc.x;
+  const double dy = static_cast<double>(gj) + 0.5 - disc.y;
+  if (dx * dx + dy * dy <= deep2) return {offset, 1.0, true};
+  return {offset, cell_solid_fraction(gi, gj, disc), false};
+}
+
+void FieldCoverage::touch(std::ptrdiff_t offset) {
+  char& flag = dirty_flag_[static_cast<std::size_t>(offset)];
+  if (!flag) {
+    flag = 1;
+    dirty_.push_back(offset);
+  }
+}
+
+void FieldCoverage::add(std::ptrdiff_t offset, std::int32_t id, double epsilon, bool deep) {
+  const std::size_t o = static_cast<std::size_t>(offset);
+  if (count_[o] == 1) {
+    members_[offset] = {key_[o] - 1, id};
+  } else if (count_[o] >= 2) {
+    members_[offset].push_back(id);
+  }
+  if (count_[o] == 0xffff) throw std::runtime_error("FieldCoverage: more than 65535 discs cover one cell");
+  ++count_[o];
+  key_[o] ^= id + 1;
+  last_id_[o] = id;
+  last_[o] = {offset, epsilon, deep};
+  touch(offset);
+}
+
+void FieldCoverage::remove(std::ptrdiff_t offset, std::int32_t id) {
+  const std::size_t o = static_cast<std::size_t>(offset);
+  if (count_[o] >= 2) {
+    auto it = members_.find(offset);
+    std::vector<std::int32_t>& m = it->second;
+    m.erase(std::find(m.begin(), m.end(), id));
+    if (count_[o] == 2) members_.erase(it);
+  }
+  --count_[o];
+  key_[o] ^= id + 1;
+  touch(offset);
+}
+
+void FieldCoverage::update(const std::vector<SolidDisc>& discs, lbm::SolidField& field,
+                           std::vector<lbm::SolidCell>& shared, std::int64_t* dropped) {
+  if (discs.size() != cache_.size()) throw std::invalid_argument("FieldCoverage::update: disc count changed");
+  for (std::size_t d = 0; d < discs.size(); ++d) {
+    const std::int32_t id = static_cast<std::int32_t>(d);
+    const Disc& disc = discs[d].disc;
+    Cached& c = cache_[d];
+    field.x[d] = disc.x;
+    field.y[d] = disc.y;
+    field.ux[d] = discs[d].ux;
+    field.uy[d] = discs[d].uy;
+    field.omega[d] = discs[d].omega;
+    if (c.r == disc.r && std::abs(disc.x - c.x) <= tolerance_ && std::abs(disc.y - c.y) <= tolerance_) {
+      ++reused_;
+      continue;
+    }
+    ++recomputed_;
+    compute(disc, scratch_);
+    // Merge the old and the new cells (both in plane order): only cells whose share changed are touched.
+    std::size_t a = 0, b = 0;
+    const std::vector<Entry>& old = c.cells;
+    while (a < old.size() || b < scratch_.size()) {
+      if (b == scratch_.size() || (a < old.size() && old[a].offset < scratch_[b].offset)) {
+        remove(old[a++].offset, id);
+      } else if (a == old.size() || scratch_[b].offset < old[a].offset) {
+        const Entry& e = scratch_[b++];
+        add(e.offset, id, e.epsilon, e.deep);
+      } else {
+        const Entry& e = scratch_[b++];
+        const Entry& f = old[a++];
+        if (e.epsilon != f.epsilon || e.deep != f.deep) {
+          const std::size_t o = static_cast<std::size_t>(e.offset);
+          last_id_[o] = id;
+          last_[o] = e;
+          touch(e.offset);
+        }
+      }
+    }
+    c.cells.swap(scratch_);
+    c.x = disc.x;
+    c.y = disc.y;
+    c.r = disc.r;
+  }
+  // The changed cells' codes and weights.
+  for (std::ptrdiff_t offset : dirty_) {
+    const std::size_t o = static_cast<std::size_t>(offset);
+    dirty_flag_[o] = 0;
+    if (count_[o] == 0) {
+      field.code[o] = lbm::SolidField::kNone;
+      field.weight[o] = 0.0;
+    } else if (count_[o] == 1) {
+      const std::int32_t id = key_[o] - 1;
+      const Entry e = last_id_[o] == id ? last_[o] : entry_of(id, offset);
+      if (interior_ && e.deep) {
+        field.code[o] = lbm::SolidField::interior_code(id);
+        field.weight[o] = 1.0;
+      } else {
+        field.code[o] = id;
+        field.weight[o] = weight(weighting_, e.epsilon, tau_);
+      }
+    } else {
+      field.code[o] = lbm::SolidField::kListed;
+      field.weight[o] = 0.0;
+    }
+  }
+  dirty_.clear();
+  std::fill(field.momentum.begin(), field.momentum.end(), 0.0);
+  // The cells of several discs, with the velocities of now.
+  std::int64_t lost = 0;
+  shared.clear();
+  std::vector<Share> list;
+  for (const auto& [offset, ids] : members_) {
+    list.clear();
+    for (std::int32_t id : ids) list.push_back({entry_of(id, offset).epsilon, id});
+    shared.push_back(make_solid_cell(offset, list.data(), static_cast<int>(list.size()), discs, box_, grid_,
+                                     weighting_, tau_, lost));
+  }
+  if (dropped != nullptr) *dropped = lost;
+}
+
+}  // namespace bplbm::coupling
