@@ -30,6 +30,9 @@ FieldCoverage::FieldCoverage(std::size_t solids, const parallel::Box& box, const
   for (std::vector<double>* v : {&field.x, &field.y, &field.ux, &field.uy, &field.omega})
     v->assign(solids, 0.0);
   field.momentum.assign(3 * solids, 0.0);
+  field.runs_per_row = box.xm / 8;
+  field.runs.assign(static_cast<std::size_t>(field.runs_per_row * box.ym), lbm::SolidField::kFluidRun);
+  run_dirty_.assign(field.runs.size(), 0);
 }
 
 void FieldCoverage::compute(const Disc& disc, std::vector<Entry>& out) const {
@@ -168,6 +171,31 @@ void FieldCoverage::update(const std::vector<SolidDisc>& discs, lbm::SolidField&
       field.weight[o] = 0.0;
     }
   }
+  // The classes of the runs of eight that hold a changed cell.
+  for (std::ptrdiff_t offset : dirty_) {
+    const std::int64_t i = grid_.column(offset), j = grid_.row(offset);
+    if (i / 8 >= field.runs_per_row) continue;
+    const std::size_t r = static_cast<std::size_t>(j * field.runs_per_row + i / 8);
+    if (!run_dirty_[r]) {
+      run_dirty_[r] = 1;
+      dirty_runs_.push_back(r);
+    }
+  }
+  for (std::size_t r : dirty_runs_) {
+    run_dirty_[r] = 0;
+    const std::int64_t j = static_cast<std::int64_t>(r) / field.runs_per_row;
+    const std::int64_t i0 = (static_cast<std::int64_t>(r) % field.runs_per_row) * 8;
+    const std::size_t c = static_cast<std::size_t>(grid_.index(i0, j));
+    const std::int32_t first = field.code[c];
+    bool fluid = true, interior = first <= -3;
+    for (std::size_t l = 0; l < 8; ++l) {
+      const std::int32_t code = field.code[c + l];
+      fluid = fluid && (code == lbm::SolidField::kNone || code == lbm::SolidField::kListed);
+      interior = interior && code == first;
+    }
+    field.runs[r] = fluid ? lbm::SolidField::kFluidRun : (interior ? first : lbm::SolidField::kMixedRun);
+  }
+  dirty_runs_.clear();
   dirty_.clear();
   std::fill(field.momentum.begin(), field.momentum.end(), 0.0);
   // The cells of several discs, with the velocities of now.

@@ -216,4 +216,63 @@ TEST(Coupling, DenseFieldDoesNotDependOnTheDecomposition) {
     ASSERT_NEAR(parallel_run.fields[q], serial_run.fields[q], 1e-13);
 }
 
+TEST(Coupling, DenseFieldConservesMomentumWithEquilibriumInteriors) {
+  // Moving discs (deep interiors at equilibrium), no body force: what the fluid loses in a step, the discs
+  // gain, in x and y.
+  parallel::Decomposition dec(MPI_COMM_WORLD, kNx, kNy, true, true);
+  lbm::SideSpecs sides;
+  for (auto& s : sides) s.type = lbm::SideType::kPeriodic;
+  lbm::FluidParams params;
+  params.collision = lbm::Trt::from_tau(kTau, 0.1875);
+  lbm::Fluid fluid(dec, params, sides);
+  fluid.initialise(
+      [](std::int64_t i, std::int64_t) {
+        return lbm::Moments{1.0 + 1e-3 * static_cast<double>(i % 7), 0.02, 0.01};
+      },
+      nullptr);
+  std::vector<coupling::SolidDisc> discs = moving_discs(0);
+  lbm::SolidField field;
+  coupling::FieldCoverage dense(discs.size(), dec.box(), fluid.grid(), coupling::Weighting::kNobleTorczynski,
+                                kTau, 0.0, true, field);
+  fluid.set_solid_field(&field);
+  auto momentum = [&](double& px, double& py) {
+    const auto& b = dec.box();
+    double p[2] = {0.0, 0.0};
+    for (std::int64_t j = 0; j < b.ym; ++j)
+      for (std::int64_t i = 0; i < b.xm; ++i) {
+        const lbm::Moments m = fluid.moments(i, j);
+        p[0] += m.rho * m.ux;
+        p[1] += m.rho * m.uy;
+      }
+    MPI_Allreduce(MPI_IN_PLACE, p, 2, MPI_DOUBLE, MPI_SUM, dec.comm());
+    px = p[0];
+    py = p[1];
+  };
+  double before_x = 0.0, before_y = 0.0, after_x = 0.0, after_y = 0.0;
+  std::vector<double> m;
+  for (int s = 0; s < 20; ++s) {
+    discs = moving_discs(s);
+    std::vector<lbm::SolidCell> shared;
+    dense.update(discs, field, shared);
+    fluid.set_solid_cells(std::move(shared));
+    momentum(before_x, before_y);
+    fluid.exchange_halo();
+    fluid.fill_boundaries();
+    fluid.stream_collide();
+    momentum(after_x, after_y);
+    m = field.momentum;
+    coupling::add_solid_forces(fluid.solid_cells(), discs, dec.box(), fluid.grid(), m);
+    MPI_Allreduce(MPI_IN_PLACE, m.data(), static_cast<int>(m.size()), MPI_DOUBLE, MPI_SUM, dec.comm());
+    double gx = 0.0, gy = 0.0;
+    for (std::size_t d = 0; d < discs.size(); ++d) {
+      gx += m[3 * d];
+      gy += m[3 * d + 1];
+    }
+    EXPECT_GT(std::abs(gx) + std::abs(gy), 1e-6);
+    EXPECT_NEAR(before_x - after_x, gx, 1e-12);
+    EXPECT_NEAR(before_y - after_y, gy, 1e-12);
+  }
+  fluid.set_solid_field(nullptr);
+}
+
 }  // namespace

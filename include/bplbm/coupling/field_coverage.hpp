@@ -63,6 +63,8 @@ class FieldCoverage {
   std::vector<Entry> last_;
   std::vector<char> dirty_flag_;
   std::vector<std::ptrdiff_t> dirty_;
+  std::vector<char> run_dirty_;  // per run of eight (lbm::SolidField::runs)
+  std::vector<std::size_t> dirty_runs_;
   std::map<std::ptrdiff_t, std::vector<std::int32_t>> members_;  // cells of two or more discs
   std::vector<Cached> cache_;
   std::vector<Entry> scratch_;

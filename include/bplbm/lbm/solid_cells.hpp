@@ -27,21 +27,28 @@ struct SolidCell {
   std::ptrdiff_t cell = 0;  // plane offset
   int slots = 0;
   /// Deep inside one solid (this cell and its 8 neighbours wholly covered by slot 0's solid, weight 1):
-  /// relaxed straight to the equilibrium of its density and the solid's velocity, with no momentum
-  /// exchange (coupling.interior = "equilibrium"; SPEC §7).
+  /// relaxed straight to the equilibrium of its density and the solid's velocity, the solid taking the
+  /// momentum difference (interior_collide(); coupling.interior = "equilibrium"; SPEC §7).
   bool interior = false;
   SolidSlot slot[kSlots];
 };
 
-/// The interior rule: f becomes f^eq(rho, U_solid) (stored shifted), rho its own density; no momentum.
+/// The interior rule: f becomes f^eq(rho, U_solid) (stored shifted), rho its own density; the solid
+/// receives the momentum the fluid loses, j - rho U_solid (j the streamed-in momentum, sum_k f_k e_k). To
+/// first order in the non-equilibrium part this is the momentum of the partially saturated rule at B = 1,
+/// 2 j - rho U_solid - rho u (the pressure force on the grain's interior fluid comes through it).
 inline void interior_collide(double* f, SolidCell& cell) {
   using namespace d2q9;
-  double drho = 0.0;
-  for (int k = 0; k < kQ; ++k) drho += f[k];
+  double drho = 0.0, jx = 0.0, jy = 0.0;
+  for (int k = 0; k < kQ; ++k) {
+    drho += f[k];
+    jx += kEx[k] * f[k];
+    jy += kEy[k] * f[k];
+  }
   const double rho = 1.0 + drho;
   for (int k = 0; k < kQ; ++k) f[k] = equilibrium_shifted(k, rho, cell.slot[0].ux, cell.slot[0].uy);
-  cell.slot[0].fx = 0.0;
-  cell.slot[0].fy = 0.0;
+  cell.slot[0].fx = jx - rho * cell.slot[0].ux;
+  cell.slot[0].fy = jy - rho * cell.slot[0].uy;
 }
 
 /// Applies the partially saturated cells rule to one cell: `f` holds the pre-collision populations,

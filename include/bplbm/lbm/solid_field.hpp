@@ -36,6 +36,14 @@ struct SolidField {
   std::vector<double> x, y, ux, uy, omega;
   // Per solid, out: (fx, fy, torque about the centre) added up by every stream_collide() over its cells.
   std::vector<double> momentum;
+  // Per run of eight owned cells of a row (run r of row j, cells 8r..8r+7; index j * runs_per_row + r; a
+  // row's last run of fewer than eight is not classed): kFluidRun (no solid), interior_code(id) (all eight
+  // deep interior of one solid) or kMixedRun. Lets the kernel take fluid and interior runs without reading
+  // the per-cell arrays.
+  static constexpr std::int32_t kFluidRun = -1;
+  static constexpr std::int32_t kMixedRun = -2;
+  std::vector<std::int32_t> runs;
+  std::int64_t runs_per_row = 0;
 };
 
 namespace detail {
@@ -71,21 +79,21 @@ template <class T>
 
 }  // namespace detail
 
-/// Whether the eight cells from plane offset c hold no solid of the field (none or listed).
-inline bool field_is_fluid8(const SolidField& field, std::ptrdiff_t c) {
-  std::int32_t code[8];
-  __builtin_memcpy(code, &field.code[static_cast<std::size_t>(c)], sizeof(code));
-  unsigned solid = 0;
-  for (int l = 0; l < 8; ++l) solid |= static_cast<unsigned>(static_cast<std::uint32_t>(code[l] + 2) > 1u);
-  return solid == 0;
-}
-
 /// The momentum of consecutive vectors of one solid, summed lane-wise before it is added to the solid's
 /// (one horizontal sum per run of a solid instead of one per vector).
 template <class V>
 struct MomentumRun {
   std::int32_t solid = -1;
   V fx{}, fy{}, torque{};
+  void add(SolidField& field, std::int32_t id, const V& gx, const V& gy, const V& gt) {
+    if (solid != id) {
+      flush(field);
+      solid = id;
+    }
+    fx += gx;
+    fy += gy;
+    torque += gt;
+  }
   void flush(SolidField& field) {
     if (solid < 0) return;
     double sx = 0.0, sy = 0.0, st = 0.0;
@@ -102,6 +110,26 @@ struct MomentumRun {
     fx = fy = torque = V{};
   }
 };
+
+/// Eight deep interior cells of solid `id` (cells i0..i0+7 of local row j): equilibrium at the solid's
+/// velocity and each cell's own density, the solid taking j - rho U_s per cell (interior_collide()), as
+/// field_collide8() does for them.
+template <class V>
+[[gnu::always_inline]] inline void interior_collide8(V* f, SolidField& field, MomentumRun<V>& run,
+                                                     std::int32_t id, std::int64_t i0, std::int64_t j) {
+  const std::size_t s = static_cast<std::size_t>(id);
+  const double y = static_cast<double>(field.ys + j) + 0.5;
+  const V x = (static_cast<double>(field.xs + i0) + 0.5) + V{0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0};
+  const V usx = V{} + (field.ux[s] - field.omega[s] * (y - field.y[s]));
+  const V usy = field.uy[s] + field.omega[s] * (x - field.x[s]);
+  const V drho = f[0] + f[1] + f[2] + f[3] + f[4] + f[5] + f[6] + f[7] + f[8];
+  const V jx = f[1] - f[3] + f[5] - f[6] - f[7] + f[8];
+  const V jy = f[2] - f[4] + f[5] + f[6] - f[7] - f[8];
+  const V rho = 1.0 + drho;
+  detail::equilibria_t(rho, usx, usy, f);
+  const V gx = jx - rho * usx, gy = jy - rho * usy;
+  run.add(field, id, gx, gy, (x - field.x[s]) * gy - (y - field.y[s]) * gx);
+}
 
 /// Collides eight cells in lanes of `f` (pre-collision in, post-collision out) with the field: lanes of
 /// no solid (and listed lanes) get the fluid collision, partially saturated lanes the rule of
@@ -159,8 +187,27 @@ template <class V, class M, class Op, bool kForced>
   }
   const V drho = f[0] + f[1] + f[2] + f[3] + f[4] + f[5] + f[6] + f[7] + f[8];
   const V rho = 1.0 + drho;
-  if (inner_bits == 0xffu) {  // a run of deep interior: equilibrium, no momentum
+  const V jx = f[1] - f[3] + f[5] - f[6] - f[7] + f[8];
+  const V jy = f[2] - f[4] + f[5] + f[6] - f[7] - f[8];
+  // Gives each lane's momentum (gx, gy) to its solid (zero in fluid lanes).
+  auto give = [&](const V& gx, const V& gy) {
+    if (single) {
+      const std::size_t s = static_cast<std::size_t>(lo);
+      run.add(field, lo, gx, gy, (x - field.x[s]) * gy - (y - field.y[s]) * gx);
+      return;
+    }
+    for (int l = 0; l < 8; ++l) {
+      if (id[l] < 0) continue;
+      const std::size_t s = static_cast<std::size_t>(id[l]);
+      double* out = &field.momentum[3 * s];
+      out[0] += gx[l];
+      out[1] += gy[l];
+      out[2] += (x[l] - field.x[s]) * gy[l] - (y - field.y[s]) * gx[l];
+    }
+  };
+  if (inner_bits == 0xffu) {  // deep interior only: equilibrium, the solid takes j - rho U_s
     detail::equilibria_t(rho, usx, usy, f);
+    give(jx - rho * usx, jy - rho * usy);
     return;
   }
   V w, inner;
@@ -177,8 +224,8 @@ template <class V, class M, class Op, bool kForced>
   const M is_inner = inner != 0.0;
   const V pre[kQ] = {f[0], f[1], f[2], f[3], f[4], f[5], f[6], f[7], f[8]};
   const V inv_rho = 1.0 / rho;
-  V ux = (pre[1] - pre[3] + pre[5] - pre[6] - pre[7] + pre[8]) * inv_rho;
-  V uy = (pre[2] - pre[4] + pre[5] + pre[6] - pre[7] - pre[8]) * inv_rho;
+  V ux = jx * inv_rho;
+  V uy = jy * inv_rho;
   if constexpr (kForced) {
     ux += 0.5 * fx * inv_rho;
     uy += 0.5 * fy * inv_rho;
@@ -248,29 +295,9 @@ template <class V, class M, class Op, bool kForced>
   pair(2, 4, kW1, usy, uy, 0.0, 1.0);
   pair(5, 7, kW2, usx + usy, ux + uy, 1.0, 1.0);
   pair(6, 8, kW2, usy - usx, uy - ux, -1.0, 1.0);
-  // Momentum to the solids: -B sum_k Omega_k e_k per psm lane (w = 0 in fluid lanes; interior lanes
-  // masked out).
-  const V wm = is_inner ? V{} : w;
-  const V gx = -wm * mx, gy = -wm * my;
-  if (single) {
-    const std::size_t s = static_cast<std::size_t>(lo);
-    if (run.solid != lo) {
-      run.flush(field);
-      run.solid = lo;
-    }
-    run.fx += gx;
-    run.fy += gy;
-    run.torque += (x - field.x[s]) * gy - (y - field.y[s]) * gx;
-  } else {
-    for (int l = 0; l < 8; ++l) {
-      if (code[l] < 0) continue;
-      const std::size_t s = static_cast<std::size_t>(code[l]);
-      double* out = &field.momentum[3 * s];
-      out[0] += gx[l];
-      out[1] += gy[l];
-      out[2] += (x[l] - field.x[s]) * gy[l] - (y - field.y[s]) * gx[l];
-    }
-  }
+  // Momentum to the solids: -B sum_k Omega_k e_k in partially saturated lanes (w = 0 in fluid lanes),
+  // j - rho U_s in interior lanes.
+  give(is_inner ? jx - rho * usx : -w * mx, is_inner ? jy - rho * usy : -w * my);
 }
 
 }  // namespace bplbm::lbm

@@ -99,18 +99,24 @@ void stream_collide_rows_field(const ConstPlanes& src, const Planes& dst, const 
     const std::ptrdiff_t row = g.index(0, j), end = row + g.xm;
     MomentumRun<Vec8> run;
     std::ptrdiff_t c = row;
+    const std::int32_t* runs = field.runs.data() + j * field.runs_per_row;
     for (; c + kLanes <= end; c += kLanes) {
-      __builtin_prefetch(field.code.data() + c + kPrefetchCells, 0, 0);
-      if (field_is_fluid8(field, c)) {  // as stream_collide_rows()
+      const std::int32_t run_class = runs[(c - row) / kLanes];
+      if (run_class != SolidField::kMixedRun) {  // no solid (as stream_collide_rows()), or deep interior
         Vec8 f[9];
         for (int k = 0; k < 9; ++k) {
           f[k] = load8(src[k] + c + offset[k]);
           __builtin_prefetch(src[k] + c + offset[k] + kPrefetchCells, 0, 0);
         }
-        op.template collide<kForced>(f, fx, fy);
+        if (run_class == SolidField::kFluidRun) {
+          op.template collide<kForced>(f, fx, fy);
+        } else {
+          interior_collide8(f, field, run, SolidField::interior_id(run_class), c - row, j);
+        }
         for (int k = 0; k < 9; ++k) stream8(dst[k] + c, f[k]);
         continue;
       }
+      __builtin_prefetch(field.code.data() + c + kPrefetchCells, 0, 0);
       Vec8 f[9];
       for (int k = 0; k < 9; ++k) {
         f[k] = load8(src[k] + c + offset[k]);
