@@ -255,6 +255,7 @@ void Simulation::run() {
   }
   if (settings_.output_interval > 0 && !restarted_) write_fields();
   loop_start_ = MPI_Wtime();
+  const double io_before_loop = timers_.seconds(stage_io_);
   while (step_ < settings_.end_step) {
     run_stages(StepStage::When::kBeforeStep, step_ + 1);
     {
@@ -302,6 +303,7 @@ void Simulation::run() {
             static_cast<long long>(c.bad_cell / nx), c.bad_rho * units_.rho, c.bad_speed,
             settings_.max_lattice_velocity);
         loop_seconds_ = MPI_Wtime() - loop_start_;
+        loop_io_seconds_ = timers_.seconds(stage_io_) - io_before_loop;
         write_fields(true);
         write_summary("unstable", static_cast<int>(core::ExitCode::kUnstable), msg);
         throw core::UnstableError(msg);
@@ -312,6 +314,7 @@ void Simulation::run() {
     if (checkpoint_now) write_checkpoint();
   }
   loop_seconds_ = MPI_Wtime() - loop_start_;
+  loop_io_seconds_ = timers_.seconds(stage_io_) - io_before_loop;
   if (settings_.write_final && last_field_step_ != step_) write_fields();
   Check final_check = check();
   progress(final_check, true);
@@ -342,9 +345,9 @@ void Simulation::write_summary(const std::string& status, int exit_code, const s
   const auto& d = fluid_.decomposition();
   const std::int64_t cells = d.nx() * d.ny();
   const std::int64_t steps = step_ - start_step_;
-  // MLUPS of the time loop without output (the io stage).
-  const double io_s = stage[stage_io_];
-  const double compute_s = loop_seconds_ - io_s;
+  // MLUPS of the time loop without its output (the io time inside the loop on this rank: the first and the
+  // final fields, written before and after it, are not part of it).
+  const double compute_s = loop_seconds_ - loop_io_seconds_;
   summary_.set("status", status);
   summary_.set("exit_code", static_cast<std::int64_t>(exit_code));
   summary_.set("message", message);

@@ -104,7 +104,8 @@ class Simulation {
   std::vector<StatePart> state_;
   std::int64_t step_ = 0, start_step_ = 0;
   double initial_mass_ = 0.0, initial_deviation_ = 0.0, last_drift_ = 0.0, last_max_speed_ = 0.0;
-  double loop_start_ = 0.0, loop_seconds_ = 0.0, program_start_ = 0.0, last_progress_ = -1e300;
+  double loop_start_ = 0.0, loop_seconds_ = 0.0, loop_io_seconds_ = 0.0, program_start_ = 0.0,
+         last_progress_ = -1e300;
   std::int64_t last_field_step_ = -1;
   io::Summary summary_;
   io::SeriesCsv series_;
