@@ -438,8 +438,9 @@ core::Schema build() {
   s.add(choice("coupling.interior",
                "coupled scenes: the cells deep inside a particle (the cell and its 8 neighbours wholly "
                "covered): psm (partially saturated cells of weight 1, as everywhere else) or equilibrium "
-               "(set to the equilibrium of their density and the particle's velocity, no momentum exchange "
-               "counted: about 3 x cheaper; drops the PSM's internal-fluid inertia, SPEC §7)",
+               "(set to the equilibrium of their density and the particle's velocity, the particle taking "
+               "the momentum the fluid loses, j - rho U: the partially saturated rule's to first order, "
+               "without its collision; SPEC §7, docs/wellbore.md)",
                "\"psm\"", {"psm", "equilibrium"}));
   s.add(choice("coupling.outlet",
                "coupled scenes: a side whose open segment lets particles out (the well): the DEM wall of "
