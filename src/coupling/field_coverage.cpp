@@ -106,49 +106,7 @@ void FieldCoverage::remove(std::ptrdiff_t offset, std::int32_t id) {
   touch(offset);
 }
 
-void FieldCoverage::update(const std::vector<SolidDisc>& discs, lbm::SolidField& field,
-                           std::vector<lbm::SolidCell>& shared, std::int64_t* dropped) {
-  if (discs.size() != cache_.size()) throw std::invalid_argument("FieldCoverage::update: disc count changed");
-  for (std::size_t d = 0; d < discs.size(); ++d) {
-    const std::int32_t id = static_cast<std::int32_t>(d);
-    const Disc& disc = discs[d].disc;
-    Cached& c = cache_[d];
-    field.x[d] = disc.x;
-    field.y[d] = disc.y;
-    field.ux[d] = discs[d].ux;
-    field.uy[d] = discs[d].uy;
-    field.omega[d] = discs[d].omega;
-    if (c.r == disc.r && std::abs(disc.x - c.x) <= tolerance_ && std::abs(disc.y - c.y) <= tolerance_) {
-      ++reused_;
-      continue;
-    }
-    ++recomputed_;
-    compute(disc, scratch_);
-    // Merge the old and the new cells (both in plane order): only cells whose share changed are touched.
-    std::size_t a = 0, b = 0;
-    const std::vector<Entry>& old = c.cells;
-    while (a < old.size() || b < scratch_.size()) {
-      if (b == scratch_.size() || (a < old.size() && old[a].offset < scratch_[b].offset)) {
-        remove(old[a++].offset, id);
-      } else if (a == old.size() || scratch_[b].offset < old[a].offset) {
-        const Entry& e = scratch_[b++];
-        add(e.offset, id, e.epsilon, e.deep);
-      } else {
-        const Entry& e = scratch_[b++];
-        const Entry& f = old[a++];
-        if (e.epsilon != f.epsilon || e.deep != f.deep) {
-          const std::size_t o = static_cast<std::size_t>(e.offset);
-          last_id_[o] = id;
-          last_[o] = e;
-          touch(e.offset);
-        }
-      }
-    }
-    c.cells.swap(scratch_);
-    c.x = disc.x;
-    c.y = disc.y;
-    c.r = disc.r;
-  }
+void FieldCoverage::resolve(lbm::SolidField& field) {
   // The changed cells' codes and weights.
   for (std::ptrdiff_t offset : dirty_) {
     const std::size_t o = static_cast<std::size_t>(offset);
@@ -197,6 +155,81 @@ void FieldCoverage::update(const std::vector<SolidDisc>& discs, lbm::SolidField&
   }
   dirty_runs_.clear();
   dirty_.clear();
+}
+
+std::vector<double> FieldCoverage::cached_positions() const {
+  std::vector<double> xyr;
+  xyr.reserve(3 * cache_.size());
+  for (const Cached& c : cache_) {
+    xyr.push_back(c.x);
+    xyr.push_back(c.y);
+    xyr.push_back(c.r);
+  }
+  return xyr;
+}
+
+void FieldCoverage::restore_cache(const std::vector<double>& xyr, lbm::SolidField& field) {
+  if (xyr.size() != 3 * cache_.size())
+    throw std::invalid_argument("FieldCoverage::restore_cache: one position per disc");
+  for (std::size_t d = 0; d < cache_.size(); ++d) {
+    const std::int32_t id = static_cast<std::int32_t>(d);
+    Cached& c = cache_[d];
+    for (const Entry& e : c.cells) remove(e.offset, id);
+    c.cells.clear();
+    c.x = xyr[3 * d];
+    c.y = xyr[3 * d + 1];
+    c.r = xyr[3 * d + 2];
+    if (c.r < 0.0) continue;
+    compute(Disc{c.x, c.y, c.r}, c.cells);
+    for (const Entry& e : c.cells) add(e.offset, id, e.epsilon, e.deep);
+  }
+  resolve(field);
+}
+
+void FieldCoverage::update(const std::vector<SolidDisc>& discs, lbm::SolidField& field,
+                           std::vector<lbm::SolidCell>& shared, std::int64_t* dropped) {
+  if (discs.size() != cache_.size()) throw std::invalid_argument("FieldCoverage::update: disc count changed");
+  for (std::size_t d = 0; d < discs.size(); ++d) {
+    const std::int32_t id = static_cast<std::int32_t>(d);
+    const Disc& disc = discs[d].disc;
+    Cached& c = cache_[d];
+    field.x[d] = disc.x;
+    field.y[d] = disc.y;
+    field.ux[d] = discs[d].ux;
+    field.uy[d] = discs[d].uy;
+    field.omega[d] = discs[d].omega;
+    if (c.r == disc.r && std::abs(disc.x - c.x) <= tolerance_ && std::abs(disc.y - c.y) <= tolerance_) {
+      ++reused_;
+      continue;
+    }
+    ++recomputed_;
+    compute(disc, scratch_);
+    // Merge the old and the new cells (both in plane order): only cells whose share changed are touched.
+    std::size_t a = 0, b = 0;
+    const std::vector<Entry>& old = c.cells;
+    while (a < old.size() || b < scratch_.size()) {
+      if (b == scratch_.size() || (a < old.size() && old[a].offset < scratch_[b].offset)) {
+        remove(old[a++].offset, id);
+      } else if (a == old.size() || scratch_[b].offset < old[a].offset) {
+        const Entry& e = scratch_[b++];
+        add(e.offset, id, e.epsilon, e.deep);
+      } else {
+        const Entry& e = scratch_[b++];
+        const Entry& f = old[a++];
+        if (e.epsilon != f.epsilon || e.deep != f.deep) {
+          const std::size_t o = static_cast<std::size_t>(e.offset);
+          last_id_[o] = id;
+          last_[o] = e;
+          touch(e.offset);
+        }
+      }
+    }
+    c.cells.swap(scratch_);
+    c.x = disc.x;
+    c.y = disc.y;
+    c.r = disc.r;
+  }
+  resolve(field);
   std::fill(field.momentum.begin(), field.momentum.end(), 0.0);
   // The cells of several discs, with the velocities of now.
   std::int64_t lost = 0;

@@ -49,6 +49,10 @@ void ParticleCoupling::particles_changed() {
   update_discs();
   coverage_ = FieldCoverage(discs_.size(), fluid_.decomposition().box(), fluid_.grid(), params_.weighting,
                             params_.tau, params_.cover_tolerance, params_.interior_equilibrium, field_);
+  if (!restored_.empty()) {
+    coverage_.restore_cache(restored_, field_);
+    restored_.clear();
+  }
   forces_si_.assign(discs_.size(), SolidForce{});
 }
 

@@ -623,6 +623,7 @@ Scene build_scene(const Config& cfg, MPI_Comm comm) {
     CoupledParticles particles = install_particles(cfg, std::move(*coupled_setup), *scene.fluid, units);
     scene.stages.insert(scene.stages.end(), particles.stages.begin(), particles.stages.end());
     scene.state.push_back(particles.state);
+    scene.state.push_back(particles.coverage_state);
     if (analysis == "settling") scene.analysis = settling_analysis(cfg, particles, scene.stages, scene.state);
     if (analysis == "wellbore") {
       // The left minus the right side's pressure at time t (a side without pressure holds 0), and the

@@ -436,7 +436,9 @@ def check_wellbore_restart():
     ranks, restarted on 3 ranks to 8500 (grains eroding and leaving through the outlet): the erosion curve
     (erosion_ratio, eroded and removed particles, broken bonds) of every check after the restart equal to
     <= 1e-12 relative; the probe speeds are reported (the fluid force on a grain is summed in another order
-    on 3 ranks, and the grains' collisions amplify that round-off)."""
+    on 3 ranks, the grains' collisions amplify that round-off, and with coupling.cover_tolerance a grain at
+    the tolerance may be recomputed in one run only; the checkpoint's "coverage" group makes the restart
+    recompute each grain where the straight run last did)."""
     cfg = inp("wellbore-small.cfg")
     sets = ["run.check_interval=50", "output.interval=0", "output.final=false"]
     code, _, _, _ = run(cfg, "wellbore-straight", ranks=2, sets=sets + ["run.steps=8500"])

@@ -28,6 +28,13 @@ class FieldCoverage {
   void update(const std::vector<SolidDisc>& discs, lbm::SolidField& field,
               std::vector<lbm::SolidCell>& shared, std::int64_t* dropped = nullptr);
 
+  /// Where each disc's fractions were last computed: x, y, r per disc (lattice units; r < 0: not yet).
+  std::vector<double> cached_positions() const;
+  /// Computes each disc's fractions where `xyr` (from cached_positions()) says, as if update() had
+  /// computed them there, so that a restart goes on from the same cached fractions as the run it continues
+  /// (with cover_tolerance > 0 they depend on where each disc was when last recomputed).
+  void restore_cache(const std::vector<double>& xyr, lbm::SolidField& field);
+
   /// Discs whose fractions were computed anew / reused, over all update() calls.
   std::int64_t recomputed() const { return recomputed_; }
   std::int64_t reused() const { return reused_; }
@@ -43,6 +50,7 @@ class FieldCoverage {
     std::vector<Entry> cells;           // in plane order
   };
   void compute(const Disc& disc, std::vector<Entry>& out) const;
+  void resolve(lbm::SolidField& field);  // the codes, weights and run classes of the touched cells
   void add(std::ptrdiff_t offset, std::int32_t id, double epsilon, bool deep);
   void remove(std::ptrdiff_t offset, std::int32_t id);
   void touch(std::ptrdiff_t offset);

@@ -52,6 +52,12 @@ class ParticleCoupling {
   /// system's particles (the next cover() sees them). Not collective.
   void particles_changed();
 
+  /// Where the coverage last computed each disc's fractions (FieldCoverage::cached_positions()), for a
+  /// checkpoint; restore_coverage() hands them back at a restart, and the next particles_changed() (the
+  /// restart's) computes the fractions there, so that the run goes on as if it had not stopped.
+  std::vector<double> coverage_positions() const { return coverage_.cached_positions(); }
+  void restore_coverage(std::vector<double> xyr) { restored_ = std::move(xyr); }
+
   /// The discs as the fluid saw them in the last cover() (lattice units).
   const std::vector<SolidDisc>& discs() const { return discs_; }
   /// Fluid force [N] and torque [N m] on each disc from the last exchange_and_advance().
@@ -71,7 +77,8 @@ class ParticleCoupling {
   lbm::SolidField field_;    // the discs' cells as the lattice reads them (the fluid points at it)
   FieldCoverage coverage_;
   std::vector<lbm::SolidCell> shared_;  // scratch: cells of several discs
-  std::vector<double> momentum_;        // scratch: the local force sums
+  std::vector<double> restored_;  // cached positions from a checkpoint, for the next particles_changed()
+  std::vector<double> momentum_;  // scratch: the local force sums
   std::vector<SolidDisc> discs_;
   std::vector<SolidForce> forces_si_;
 };

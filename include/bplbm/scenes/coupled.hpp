@@ -53,6 +53,7 @@ struct CoupledParticles {
   // particles.xmf, bond_breaks.csv) with every field output
   std::vector<run::StepStage> stages;
   run::StatePart state;               // the DEM in the checkpoints (group "dem")
+  run::StatePart coverage_state;      // where each grain's solid fractions were computed (group "coverage")
   std::shared_ptr<OutletLog> outlet;  // "particle_outlet" after each step (coupling.outlet), else null
 };
 
