@@ -275,4 +275,43 @@ TEST(Coupling, DenseFieldConservesMomentumWithEquilibriumInteriors) {
   fluid.set_solid_field(nullptr);
 }
 
+TEST(Coupling, DenseFieldRestoredFromCachedPositionsEqualsTheOriginal) {
+  // With a tolerance the field depends on where each disc was last recomputed; a coverage restored from
+  // those positions (a restart) must give the same field as the run it continues.
+  parallel::Decomposition dec(MPI_COMM_WORLD, kNx, kNy, true, true);
+  lbm::SideSpecs sides;
+  for (auto& s : sides) s.type = lbm::SideType::kPeriodic;
+  lbm::FluidParams params;
+  params.collision = lbm::Trt::from_tau(kTau, 0.1875);
+  lbm::Fluid fluid(dec, params, sides);
+  const auto w = coupling::Weighting::kNobleTorczynski;
+  lbm::SolidField a, b;
+  coupling::FieldCoverage original(4, dec.box(), fluid.grid(), w, kTau, 0.05, true, a);
+  std::vector<lbm::SolidCell> shared_a, shared_b;
+  for (int s = 0; s < 12; ++s) original.update(moving_discs(s), a, shared_a);
+  EXPECT_GT(original.reused(), 0);
+  coupling::FieldCoverage restored(4, dec.box(), fluid.grid(), w, kTau, 0.05, true, b);
+  restored.restore_cache(original.cached_positions(), b);
+  original.update(moving_discs(12), a, shared_a);
+  restored.update(moving_discs(12), b, shared_b);
+  EXPECT_EQ(a.code, b.code);
+  EXPECT_EQ(a.weight, b.weight);
+  EXPECT_EQ(a.runs, b.runs);
+  ASSERT_EQ(shared_a.size(), shared_b.size());
+  for (std::size_t k = 0; k < shared_a.size(); ++k) {
+    EXPECT_EQ(shared_a[k].cell, shared_b[k].cell);
+    EXPECT_EQ(shared_a[k].slot[0].weight, shared_b[k].slot[0].weight);
+  }
+  // Recomputed at the current positions instead (no restore), the field differs.
+  lbm::SolidField c;
+  coupling::FieldCoverage fresh(4, dec.box(), fluid.grid(), w, kTau, 0.05, true, c);
+  std::vector<lbm::SolidCell> shared_c;
+  fresh.update(moving_discs(12), c, shared_c);
+  double local = 0.0;
+  for (std::size_t k = 0; k < a.weight.size(); ++k) local += std::abs(a.weight[k] - c.weight[k]);
+  double total = 0.0;
+  MPI_Allreduce(&local, &total, 1, MPI_DOUBLE, MPI_SUM, dec.comm());
+  EXPECT_GT(total, 0.0);
+}
+
 }  // namespace
