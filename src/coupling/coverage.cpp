@@ -1,7 +1,6 @@
 #include "bplbm/coupling/coverage.hpp"
 
 #include <algorithm>
-#include <cmath>
 #include <map>
 #include <stdexcept>
 
@@ -58,6 +57,12 @@ void Coverage::add_shares(const SolidDisc& disc, std::int32_t id, Shares& shares
     if (i < 0 || j < 0 || i >= box_.xm || j >= box_.ym) return;
     shares[grid_.index(i, j)].push_back({eps, id});
   });
+}
+
+CellRange covered_cells_in(const Disc& disc, const parallel::Box& box) {
+  const CellRange r = covered_cells(disc);
+  return {std::max(r.i0, box.xs), std::min(r.i1, box.xs + box.xm), std::max(r.j0, box.ys),
+          std::min(r.j1, box.ys + box.ym)};
 }
 
 lbm::SolidCell make_solid_cell(std::ptrdiff_t offset, Share* list, int n, const std::vector<SolidDisc>& discs,
@@ -122,22 +127,13 @@ void Coverage::cells_into(const std::vector<SolidDisc>& discs, std::vector<lbm::
       c.r = disc.r;
       c.cells.clear();
       c.interior.clear();
-      const CellRange range = covered_cells(disc);
-      const std::int64_t i0 = std::max(range.i0, box_.xs), i1 = std::min(range.i1, box_.xs + box_.xm);
-      const std::int64_t j0 = std::max(range.j0, box_.ys), j1 = std::min(range.j1, box_.ys + box_.ym);
-      // Deep interior: the cell and its 8 neighbours lie wholly inside (centre distance + 1.5 sqrt 2 <= r).
-      const double deep = disc.r - 1.5 * std::sqrt(2.0);
-      const double deep2 = deep > 0.0 ? deep * deep : -1.0;
-      for (std::int64_t gj = j0; gj < j1; ++gj) {
-        for (std::int64_t gi = i0; gi < i1; ++gi) {
+      const CellRange range = covered_cells_in(disc, box_);
+      for (std::int64_t gj = range.j0; gj < range.j1; ++gj) {
+        for (std::int64_t gi = range.i0; gi < range.i1; ++gi) {
           const std::ptrdiff_t offset = grid_.index(gi - box_.xs, gj - box_.ys);
-          if (interior_) {
-            const double dx = static_cast<double>(gi) + 0.5 - disc.x;
-            const double dy = static_cast<double>(gj) + 0.5 - disc.y;
-            if (dx * dx + dy * dy <= deep2) {
-              c.interior.push_back(offset);
-              continue;
-            }
+          if (interior_ && cell_deep_inside(gi, gj, disc)) {
+            c.interior.push_back(offset);
+            continue;
           }
           const double eps = cell_solid_fraction(gi, gj, disc);
           if (eps > 0.0) c.cells.emplace_back(offset, eps);
@@ -257,6 +253,9 @@ std::vector<lbm::SolidCell> cover(const std::vector<SolidDisc>& discs, const par
       .cells(discs, dropped);
 }
 
+namespace {
+
+// Each slot's momentum, and its torque about the disc centre, added into `local` (3 per disc).
 void add_solid_forces(const std::vector<lbm::SolidCell>& cells, const std::vector<SolidDisc>& discs,
                       const parallel::Box& box, const lbm::LocalGrid& grid, std::vector<double>& local) {
   for (const lbm::SolidCell& cell : cells) {
@@ -273,17 +272,32 @@ void add_solid_forces(const std::vector<lbm::SolidCell>& cells, const std::vecto
   }
 }
 
+std::vector<SolidForce> reduced(std::vector<double>& local, MPI_Comm comm) {
+  MPI_Allreduce(MPI_IN_PLACE, local.data(), static_cast<int>(local.size()), MPI_DOUBLE, MPI_SUM, comm);
+  std::vector<SolidForce> forces(local.size() / 3);
+  for (std::size_t d = 0; d < forces.size(); ++d)
+    forces[d] = {local[3 * d], local[3 * d + 1], local[3 * d + 2]};
+  return forces;
+}
+
+}  // namespace
+
 std::vector<SolidForce> solid_forces(const std::vector<lbm::SolidCell>& cells,
                                      const std::vector<SolidDisc>& discs, const parallel::Box& box,
                                      const lbm::LocalGrid& grid, MPI_Comm comm) {
   std::vector<double> local(3 * discs.size(), 0.0);
   add_solid_forces(cells, discs, box, grid, local);
-  std::vector<double> global(local.size(), 0.0);
-  MPI_Allreduce(local.data(), global.data(), static_cast<int>(local.size()), MPI_DOUBLE, MPI_SUM, comm);
-  std::vector<SolidForce> forces(discs.size());
-  for (std::size_t d = 0; d < discs.size(); ++d)
-    forces[d] = {global[3 * d], global[3 * d + 1], global[3 * d + 2]};
-  return forces;
+  return reduced(local, comm);
+}
+
+std::vector<SolidForce> solid_forces(const lbm::SolidField& field, const std::vector<lbm::SolidCell>& cells,
+                                     const std::vector<SolidDisc>& discs, const parallel::Box& box,
+                                     const lbm::LocalGrid& grid, MPI_Comm comm) {
+  if (field.momentum.size() != 3 * discs.size())
+    throw std::invalid_argument("solid_forces: the solid field has another number of solids");
+  std::vector<double> local = field.momentum;
+  add_solid_forces(cells, discs, box, grid, local);
+  return reduced(local, comm);
 }
 
 }  // namespace bplbm::coupling

@@ -37,18 +37,11 @@ FieldCoverage::FieldCoverage(std::size_t solids, const parallel::Box& box, const
 
 void FieldCoverage::compute(const Disc& disc, std::vector<Entry>& out) const {
   out.clear();
-  const CellRange range = covered_cells(disc);
-  const std::int64_t i0 = std::max(range.i0, box_.xs), i1 = std::min(range.i1, box_.xs + box_.xm);
-  const std::int64_t j0 = std::max(range.j0, box_.ys), j1 = std::min(range.j1, box_.ys + box_.ym);
-  // Deep interior: the cell and its 8 neighbours lie wholly inside (centre distance + 1.5 sqrt 2 <= r).
-  const double deep = disc.r - 1.5 * std::sqrt(2.0);
-  const double deep2 = deep > 0.0 ? deep * deep : -1.0;
-  for (std::int64_t gj = j0; gj < j1; ++gj) {
-    for (std::int64_t gi = i0; gi < i1; ++gi) {
+  const CellRange range = covered_cells_in(disc, box_);
+  for (std::int64_t gj = range.j0; gj < range.j1; ++gj) {
+    for (std::int64_t gi = range.i0; gi < range.i1; ++gi) {
       const std::ptrdiff_t offset = grid_.index(gi - box_.xs, gj - box_.ys);
-      const double dx = static_cast<double>(gi) + 0.5 - disc.x;
-      const double dy = static_cast<double>(gj) + 0.5 - disc.y;
-      if (dx * dx + dy * dy <= deep2) {
+      if (cell_deep_inside(gi, gj, disc)) {
         out.push_back({offset, 1.0, true});
         continue;
       }
@@ -62,11 +55,7 @@ FieldCoverage::Entry FieldCoverage::entry_of(std::int32_t id, std::ptrdiff_t off
   const Cached& c = cache_[static_cast<std::size_t>(id)];
   const Disc disc{c.x, c.y, c.r};
   const std::int64_t gi = box_.xs + grid_.column(offset), gj = box_.ys + grid_.row(offset);
-  const double deep = disc.r - 1.5 * std::sqrt(2.0);
-  const double deep2 = deep > 0.0 ? deep * deep : -1.0;
-  const double dx = static_cast<double>(gi) + 0.5 - disc.x;
-  const double dy = static_cast<double>(gj) + 0.5 - disc.y;
-  if (dx * dx + dy * dy <= deep2) return {offset, 1.0, true};
+  if (cell_deep_inside(gi, gj, disc)) return {offset, 1.0, true};
   return {offset, cell_solid_fraction(gi, gj, disc), false};
 }
 
@@ -111,6 +100,14 @@ void FieldCoverage::resolve(lbm::SolidField& field) {
   for (std::ptrdiff_t offset : dirty_) {
     const std::size_t o = static_cast<std::size_t>(offset);
     dirty_flag_[o] = 0;
+    const std::int64_t i = grid_.column(offset), j = grid_.row(offset);
+    if (i / 8 < field.runs_per_row) {  // its run of eight is classed anew below
+      const std::size_t r = static_cast<std::size_t>(j * field.runs_per_row + i / 8);
+      if (!run_dirty_[r]) {
+        run_dirty_[r] = 1;
+        dirty_runs_.push_back(r);
+      }
+    }
     if (count_[o] == 0) {
       field.code[o] = lbm::SolidField::kNone;
       field.weight[o] = 0.0;
@@ -130,15 +127,6 @@ void FieldCoverage::resolve(lbm::SolidField& field) {
     }
   }
   // The classes of the runs of eight that hold a changed cell.
-  for (std::ptrdiff_t offset : dirty_) {
-    const std::int64_t i = grid_.column(offset), j = grid_.row(offset);
-    if (i / 8 >= field.runs_per_row) continue;
-    const std::size_t r = static_cast<std::size_t>(j * field.runs_per_row + i / 8);
-    if (!run_dirty_[r]) {
-      run_dirty_[r] = 1;
-      dirty_runs_.push_back(r);
-    }
-  }
   for (std::size_t r : dirty_runs_) {
     run_dirty_[r] = 0;
     const std::int64_t j = static_cast<std::int64_t>(r) / field.runs_per_row;
@@ -234,12 +222,11 @@ void FieldCoverage::update(const std::vector<SolidDisc>& discs, lbm::SolidField&
   // The cells of several discs, with the velocities of now.
   std::int64_t lost = 0;
   shared.clear();
-  std::vector<Share> list;
   for (const auto& [offset, ids] : members_) {
-    list.clear();
-    for (std::int32_t id : ids) list.push_back({entry_of(id, offset).epsilon, id});
-    shared.push_back(make_solid_cell(offset, list.data(), static_cast<int>(list.size()), discs, box_, grid_,
-                                     weighting_, tau_, lost));
+    shares_.clear();
+    for (std::int32_t id : ids) shares_.push_back({entry_of(id, offset).epsilon, id});
+    shared.push_back(make_solid_cell(offset, shares_.data(), static_cast<int>(shares_.size()), discs, box_,
+                                     grid_, weighting_, tau_, lost));
   }
   if (dropped != nullptr) *dropped = lost;
 }

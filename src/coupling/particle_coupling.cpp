@@ -93,14 +93,8 @@ void ParticleCoupling::cover_checked(std::int64_t step) {
 void ParticleCoupling::exchange_and_advance(std::int64_t step) {
   const auto& dec = fluid_.decomposition();
   // The cells still carry the momentum transfer of the step just done, with the discs of cover().
-  // The field's cells summed their momentum in the kernel; the listed cells are added here.
-  momentum_ = field_.momentum;
-  add_solid_forces(fluid_.solid_cells(), discs_, dec.box(), fluid_.grid(), momentum_);
-  MPI_Allreduce(MPI_IN_PLACE, momentum_.data(), static_cast<int>(momentum_.size()), MPI_DOUBLE, MPI_SUM,
-                dec.comm());
-  std::vector<SolidForce> f(discs_.size());
-  for (std::size_t d = 0; d < f.size(); ++d)
-    f[d] = {momentum_[3 * d], momentum_[3 * d + 1], momentum_[3 * d + 2]};
+  const std::vector<SolidForce> f =
+      solid_forces(field_, fluid_.solid_cells(), discs_, dec.box(), fluid_.grid(), dec.comm());
   dem::ParticleStore& p = system_.particles();
   const double depth = p.depth();
   for (std::size_t i = 0; i < p.size(); ++i) {

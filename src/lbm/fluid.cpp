@@ -118,22 +118,21 @@ void Fluid::stream_collide() {
             for (int k = 0; k < d2q9::kQ; ++k) dst[k][cell.cell] = f[k];
           }
         };
+        // The bulk (with the solid field where there is one), then the nodes and the listed cells.
+        auto passes = [&](auto forced_tag) {
+          constexpr bool kForced = decltype(forced_tag)::value;
+          if (solid_field_ != nullptr) {
+            stream_collide_rows_field<Op, kForced>(src, dst, g, 0, g.ym, op, fx, fy, *solid_field_);
+          } else {
+            stream_collide_rows<Op, kForced>(src, dst, g, 0, g.ym, op, fx, fy);
+          }
+          node_pass(forced_tag);
+          solid_pass(forced_tag);
+        };
         if (forced_) {
-          if (solid_field_ != nullptr) {
-            stream_collide_rows_field<Op, true>(src, dst, g, 0, g.ym, op, fx, fy, *solid_field_);
-          } else {
-            stream_collide_rows<Op, true>(src, dst, g, 0, g.ym, op, fx, fy);
-          }
-          node_pass(std::true_type{});
-          solid_pass(std::true_type{});
+          passes(std::true_type{});
         } else {
-          if (solid_field_ != nullptr) {
-            stream_collide_rows_field<Op, false>(src, dst, g, 0, g.ym, op, fx, fy, *solid_field_);
-          } else {
-            stream_collide_rows<Op, false>(src, dst, g, 0, g.ym, op, fx, fy);
-          }
-          node_pass(std::false_type{});
-          solid_pass(std::false_type{});
+          passes(std::false_type{});
         }
       },
       params_.collision);
@@ -176,14 +175,8 @@ bool Fluid::field_covers_node() const {
 }
 
 double Fluid::solid_weight(std::int64_t i, std::int64_t j) const {
-  double w = 0.0;
-  if (solid_field_ != nullptr) {
-    const std::size_t c = static_cast<std::size_t>(grid().index(i, j));
-    const std::int32_t code = solid_field_->code[c];
-    if (code >= 0) w = solid_field_->weight[c];
-    if (code <= -3) w = 1.0;
-  }
-  return w;
+  // The field keeps B = 0 outside solids and in listed cells, and 1 in deep interiors.
+  return solid_field_ != nullptr ? solid_field_->weight[static_cast<std::size_t>(grid().index(i, j))] : 0.0;
 }
 
 Moments Fluid::moments(std::int64_t i, std::int64_t j) const {

@@ -39,14 +39,38 @@ double fluid_momentum_x(const lbm::Fluid& fluid, MPI_Comm comm) {
   return total;
 }
 
-Result run(MPI_Comm comm, int steps, coupling::Weighting weighting, bool with_solids,
-           bool zero_weights = false) {
-  parallel::Decomposition dec(comm, kNx, kNy, true, true);
+// A periodic TRT lattice of kNx x kNy cells with body force (force_x, 0).
+lbm::Fluid periodic_fluid(const parallel::Decomposition& dec, double force_x = 0.0) {
   lbm::SideSpecs sides;
   for (auto& s : sides) s.type = lbm::SideType::kPeriodic;
   lbm::FluidParams params;
   params.collision = lbm::Trt::from_tau(kTau, 0.1875);
-  lbm::Fluid fluid(dec, params, sides);
+  params.force_x = force_x;
+  return lbm::Fluid(dec, params, sides);
+}
+
+// rho, ux, uy of every global cell, on every rank.
+std::vector<double> gather_fields(const lbm::Fluid& fluid, MPI_Comm comm) {
+  const auto& b = fluid.decomposition().box();
+  std::vector<double> local(static_cast<std::size_t>(3 * kNx * kNy), 0.0);
+  for (std::int64_t j = 0; j < b.ym; ++j) {
+    for (std::int64_t i = 0; i < b.xm; ++i) {
+      const lbm::Moments m = fluid.moments(i, j);
+      const std::size_t g = static_cast<std::size_t>(3 * ((b.ys + j) * kNx + b.xs + i));
+      local[g] = m.rho;
+      local[g + 1] = m.ux;
+      local[g + 2] = m.uy;
+    }
+  }
+  std::vector<double> fields(local.size());
+  MPI_Allreduce(local.data(), fields.data(), static_cast<int>(local.size()), MPI_DOUBLE, MPI_SUM, comm);
+  return fields;
+}
+
+Result run(MPI_Comm comm, int steps, coupling::Weighting weighting, bool with_solids,
+           bool zero_weights = false) {
+  parallel::Decomposition dec(comm, kNx, kNy, true, true);
+  lbm::Fluid fluid = periodic_fluid(dec);
   fluid.initialise([](std::int64_t, std::int64_t) { return lbm::Moments{1.0, 0.02, 0.0}; }, nullptr);
   // A fixed disc at the centre (over the subdomain edges of most grids) and a slowly spinning one.
   std::vector<coupling::SolidDisc> discs = {{{20.3, 15.1, 6.4}, 0.0, 0.0, 0.0},
@@ -68,19 +92,7 @@ Result run(MPI_Comm comm, int steps, coupling::Weighting weighting, bool with_so
   }
   r.momentum_after = fluid_momentum_x(fluid, comm);
   r.forces = coupling::solid_forces(fluid.solid_cells(), discs, dec.box(), fluid.grid(), comm);
-  const auto& b = dec.box();
-  std::vector<double> local(static_cast<std::size_t>(3 * kNx * kNy), 0.0);
-  for (std::int64_t j = 0; j < b.ym; ++j) {
-    for (std::int64_t i = 0; i < b.xm; ++i) {
-      const lbm::Moments m = fluid.moments(i, j);
-      const std::size_t g = static_cast<std::size_t>(3 * ((b.ys + j) * kNx + b.xs + i));
-      local[g] = m.rho;
-      local[g + 1] = m.ux;
-      local[g + 2] = m.uy;
-    }
-  }
-  r.fields.resize(local.size());
-  MPI_Allreduce(local.data(), r.fields.data(), static_cast<int>(local.size()), MPI_DOUBLE, MPI_SUM, comm);
+  r.fields = gather_fields(fluid, comm);
   return r;
 }
 
@@ -131,12 +143,7 @@ std::vector<coupling::SolidDisc> moving_discs(int step) {
 
 Result run_moving(MPI_Comm comm, int steps, bool field, double tolerance, bool interior) {
   parallel::Decomposition dec(comm, kNx, kNy, true, true);
-  lbm::SideSpecs sides;
-  for (auto& s : sides) s.type = lbm::SideType::kPeriodic;
-  lbm::FluidParams params;
-  params.collision = lbm::Trt::from_tau(kTau, 0.1875);
-  params.force_x = 1e-5;
-  lbm::Fluid fluid(dec, params, sides);
+  lbm::Fluid fluid = periodic_fluid(dec, 1e-5);
   fluid.initialise([](std::int64_t, std::int64_t) { return lbm::Moments{1.0, 0.02, 0.01}; }, nullptr);
   const auto w = coupling::Weighting::kNobleTorczynski;
   std::vector<coupling::SolidDisc> discs = moving_discs(0);
@@ -147,7 +154,6 @@ Result run_moving(MPI_Comm comm, int steps, bool field, double tolerance, bool i
                                 solid_field);
   if (field) fluid.set_solid_field(&solid_field);
   Result r;
-  std::vector<double> momentum;
   for (int s = 0; s < steps; ++s) {
     discs = moving_discs(s);
     if (field) {
@@ -161,25 +167,10 @@ Result run_moving(MPI_Comm comm, int steps, bool field, double tolerance, bool i
     fluid.fill_boundaries();
     fluid.stream_collide();
   }
-  momentum.assign(3 * discs.size(), 0.0);
-  if (field) momentum = solid_field.momentum;
-  coupling::add_solid_forces(fluid.solid_cells(), discs, dec.box(), fluid.grid(), momentum);
-  MPI_Allreduce(MPI_IN_PLACE, momentum.data(), static_cast<int>(momentum.size()), MPI_DOUBLE, MPI_SUM, comm);
-  for (std::size_t d = 0; d < discs.size(); ++d)
-    r.forces.push_back({momentum[3 * d], momentum[3 * d + 1], momentum[3 * d + 2]});
-  const auto& b = dec.box();
-  std::vector<double> local(static_cast<std::size_t>(3 * kNx * kNy), 0.0);
-  for (std::int64_t j = 0; j < b.ym; ++j) {
-    for (std::int64_t i = 0; i < b.xm; ++i) {
-      const lbm::Moments m = fluid.moments(i, j);
-      const std::size_t g = static_cast<std::size_t>(3 * ((b.ys + j) * kNx + b.xs + i));
-      local[g] = m.rho;
-      local[g + 1] = m.ux;
-      local[g + 2] = m.uy;
-    }
-  }
-  r.fields.resize(local.size());
-  MPI_Allreduce(local.data(), r.fields.data(), static_cast<int>(local.size()), MPI_DOUBLE, MPI_SUM, comm);
+  r.forces =
+      field ? coupling::solid_forces(solid_field, fluid.solid_cells(), discs, dec.box(), fluid.grid(), comm)
+            : coupling::solid_forces(fluid.solid_cells(), discs, dec.box(), fluid.grid(), comm);
+  r.fields = gather_fields(fluid, comm);
   if (field) fluid.set_solid_field(nullptr);
   return r;
 }
@@ -220,11 +211,7 @@ TEST(Coupling, DenseFieldConservesMomentumWithEquilibriumInteriors) {
   // Moving discs (deep interiors at equilibrium), no body force: what the fluid loses in a step, the discs
   // gain, in x and y.
   parallel::Decomposition dec(MPI_COMM_WORLD, kNx, kNy, true, true);
-  lbm::SideSpecs sides;
-  for (auto& s : sides) s.type = lbm::SideType::kPeriodic;
-  lbm::FluidParams params;
-  params.collision = lbm::Trt::from_tau(kTau, 0.1875);
-  lbm::Fluid fluid(dec, params, sides);
+  lbm::Fluid fluid = periodic_fluid(dec);
   fluid.initialise(
       [](std::int64_t i, std::int64_t) {
         return lbm::Moments{1.0 + 1e-3 * static_cast<double>(i % 7), 0.02, 0.01};
@@ -249,7 +236,6 @@ TEST(Coupling, DenseFieldConservesMomentumWithEquilibriumInteriors) {
     py = p[1];
   };
   double before_x = 0.0, before_y = 0.0, after_x = 0.0, after_y = 0.0;
-  std::vector<double> m;
   for (int s = 0; s < 20; ++s) {
     discs = moving_discs(s);
     std::vector<lbm::SolidCell> shared;
@@ -260,13 +246,11 @@ TEST(Coupling, DenseFieldConservesMomentumWithEquilibriumInteriors) {
     fluid.fill_boundaries();
     fluid.stream_collide();
     momentum(after_x, after_y);
-    m = field.momentum;
-    coupling::add_solid_forces(fluid.solid_cells(), discs, dec.box(), fluid.grid(), m);
-    MPI_Allreduce(MPI_IN_PLACE, m.data(), static_cast<int>(m.size()), MPI_DOUBLE, MPI_SUM, dec.comm());
     double gx = 0.0, gy = 0.0;
-    for (std::size_t d = 0; d < discs.size(); ++d) {
-      gx += m[3 * d];
-      gy += m[3 * d + 1];
+    for (const coupling::SolidForce& f :
+         coupling::solid_forces(field, fluid.solid_cells(), discs, dec.box(), fluid.grid(), dec.comm())) {
+      gx += f.fx;
+      gy += f.fy;
     }
     EXPECT_GT(std::abs(gx) + std::abs(gy), 1e-6);
     EXPECT_NEAR(before_x - after_x, gx, 1e-12);
@@ -279,11 +263,7 @@ TEST(Coupling, DenseFieldRestoredFromCachedPositionsEqualsTheOriginal) {
   // With a tolerance the field depends on where each disc was last recomputed; a coverage restored from
   // those positions (a restart) must give the same field as the run it continues.
   parallel::Decomposition dec(MPI_COMM_WORLD, kNx, kNy, true, true);
-  lbm::SideSpecs sides;
-  for (auto& s : sides) s.type = lbm::SideType::kPeriodic;
-  lbm::FluidParams params;
-  params.collision = lbm::Trt::from_tau(kTau, 0.1875);
-  lbm::Fluid fluid(dec, params, sides);
+  lbm::Fluid fluid = periodic_fluid(dec);
   const auto w = coupling::Weighting::kNobleTorczynski;
   lbm::SolidField a, b;
   coupling::FieldCoverage original(4, dec.box(), fluid.grid(), w, kTau, 0.05, true, a);

@@ -12,6 +12,7 @@
 #include "bplbm/coupling/solid_fraction.hpp"
 #include "bplbm/lbm/populations.hpp"
 #include "bplbm/lbm/solid_cells.hpp"
+#include "bplbm/lbm/solid_field.hpp"
 #include "bplbm/parallel/decomposition.hpp"
 
 namespace bplbm::coupling {
@@ -29,6 +30,9 @@ struct SolidDisc {
   Disc disc;
   double ux = 0.0, uy = 0.0, omega = 0.0;
 };
+
+/// covered_cells() clipped to the owned box (global cell indices; empty ranges where they do not meet).
+CellRange covered_cells_in(const Disc& disc, const parallel::Box& box);
 
 /// One solid's fraction of a cell.
 struct Share {
@@ -52,8 +56,9 @@ class Coverage {
   /// centre is within this distance (per axis) of where they were computed and its radius is unchanged
   /// (0: only while it has not moved at all); its solid velocities are always current.
   /// `interior`: the cells deep inside a moving disc (the cell and its 8 neighbours wholly covered, no
-  /// other solid there) become lbm::SolidCell::interior cells (equilibrium at the solid's velocity, no
-  /// momentum exchange) instead of partially saturated cells of weight 1.
+  /// other solid there) become lbm::SolidCell::interior cells (interior_collide()) instead of partially
+  /// saturated cells of weight 1. Moving grains are covered by FieldCoverage; these two options make the
+  /// same cells as a list, the reference its tests compare with.
   Coverage(const std::vector<SolidDisc>& discs, std::vector<bool> moving, const parallel::Box& box,
            const lbm::LocalGrid& grid, Weighting weighting, double tau, double tolerance = 0.0,
            bool interior = false);
@@ -127,11 +132,12 @@ std::vector<lbm::SolidCell> cover(const std::vector<SolidDisc>& discs, const par
 struct SolidForce {
   double fx = 0.0, fy = 0.0, torque = 0.0;
 };
-/// The local part of solid_forces(): adds each slot's momentum, and its torque about the disc centre, into
-/// `out` (3 per disc: fx, fy, torque). Not collective.
-void add_solid_forces(const std::vector<lbm::SolidCell>& cells, const std::vector<SolidDisc>& discs,
-                      const parallel::Box& box, const lbm::LocalGrid& grid, std::vector<double>& out);
 std::vector<SolidForce> solid_forces(const std::vector<lbm::SolidCell>& cells,
+                                     const std::vector<SolidDisc>& discs, const parallel::Box& box,
+                                     const lbm::LocalGrid& grid, MPI_Comm comm);
+/// The same for moving grains: the momentum the solid field summed in the lattice kernel (field.momentum)
+/// plus that of the listed cells `cells`. Collective.
+std::vector<SolidForce> solid_forces(const lbm::SolidField& field, const std::vector<lbm::SolidCell>& cells,
                                      const std::vector<SolidDisc>& discs, const parallel::Box& box,
                                      const lbm::LocalGrid& grid, MPI_Comm comm);
 

@@ -75,7 +75,8 @@ class FieldCoverage {
   std::vector<std::size_t> dirty_runs_;
   std::map<std::ptrdiff_t, std::vector<std::int32_t>> members_;  // cells of two or more discs
   std::vector<Cached> cache_;
-  std::vector<Entry> scratch_;
+  std::vector<Entry> scratch_;  // a recomputed disc's new cells
+  std::vector<Share> shares_;   // a shared cell's shares
   std::int64_t recomputed_ = 0, reused_ = 0;
 };
 

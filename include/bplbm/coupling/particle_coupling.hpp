@@ -22,9 +22,9 @@ struct ParticleCouplingParams {
   double tau = 1.0;                // relaxation time (for the Noble-Torczynski weight)
   int substeps = 1;                // DEM steps per lattice step, dt_dem = dt_lbm / substeps
   double max_overlap_ratio = 0.3;  // stability guard: largest overlap / smaller radius after a lattice step
-  // [cells]: a disc's solid fractions are reused while it has moved less than this (Coverage).
+  // [cells]: a disc's solid fractions are reused while it has moved less than this (FieldCoverage).
   double cover_tolerance = 0.0;
-  bool interior_equilibrium = false;  // deep interior cells at equilibrium, no momentum (Coverage)
+  bool interior_equilibrium = false;  // deep interior cells at equilibrium, taking j - rho U (FieldCoverage)
 };
 
 class ParticleCoupling {
@@ -78,7 +78,6 @@ class ParticleCoupling {
   FieldCoverage coverage_;
   std::vector<lbm::SolidCell> shared_;  // scratch: cells of several discs
   std::vector<double> restored_;  // cached positions from a checkpoint, for the next particles_changed()
-  std::vector<double> momentum_;  // scratch: the local force sums
   std::vector<SolidDisc> discs_;
   std::vector<SolidForce> forces_si_;
 };

@@ -30,6 +30,14 @@ inline double cell_solid_fraction(std::int64_t i, std::int64_t j, const Disc& di
   return rectangle_disc_area(x, x + 1.0, y, y + 1.0, disc);
 }
 
+/// Whether cell (i, j) and its 8 neighbours lie wholly inside the disc: centre distance + 1.5 sqrt 2 <= r
+/// (the "deep interior" of coupling.interior).
+inline bool cell_deep_inside(std::int64_t i, std::int64_t j, const Disc& disc) {
+  const double deep = disc.r - 1.5 * 1.4142135623730951;
+  const double dx = static_cast<double>(i) + 0.5 - disc.x, dy = static_cast<double>(j) + 0.5 - disc.y;
+  return deep > 0.0 && dx * dx + dy * dy <= deep * deep;
+}
+
 /// Cells whose solid fraction can be non-zero: [i0, i1) x [j0, j1), the disc's bounding box in cells.
 struct CellRange {
   std::int64_t i0, i1, j0, j1;

@@ -7,8 +7,9 @@
 // solid_cells.hpp after the bulk (the bulk's result for them is overwritten).
 //
 // For a cell of one solid the rule is that of partially_saturated_collide() and interior_collide(), with
-// the equilibria computed by opposite pairs: the field path and the list path agree to round-off
-// (tests/mpi/test_coupling.cpp). Kernel header: no MPI, no I/O, no allocation.
+// the equilibria made by opposite pairs (and, for TRT, the fluid collision fused in): the field path and
+// the list path agree to round-off (tests/mpi/test_coupling.cpp). Kernel header: no MPI, no I/O, no
+// allocation.
 #pragma once
 
 #include <cstddef>
@@ -28,7 +29,8 @@ struct SolidField {
   static constexpr std::int32_t interior_code(std::int32_t id) { return -3 - id; }
   static constexpr std::int32_t interior_id(std::int32_t code) { return -3 - code; }
 
-  // Per plane offset (LocalGrid::plane entries): code (>= 0: the solid's partially saturated cell) and B.
+  // Per plane offset (LocalGrid::plane entries): code (>= 0: the solid's partially saturated cell) and B
+  // (0 where the code is kNone or kListed, 1 in deep interiors).
   std::vector<std::int32_t> code;
   std::vector<double> weight;
   std::int64_t xs = 0, ys = 0;  // global index of owned cell (0, 0): cell centres are xs + i + 1/2
@@ -47,14 +49,6 @@ struct SolidField {
 };
 
 namespace detail {
-
-/// equilibrium_shifted() for doubles or GCC vectors, with the same operations in the same order.
-template <class T>
-[[gnu::always_inline]] inline T equilibrium_shifted_t(int k, T rho, T ux, T uy) {
-  using namespace d2q9;
-  const T eu = static_cast<double>(kEx[k]) * ux + static_cast<double>(kEy[k]) * uy;
-  return kWeight[k] * ((rho - 1.0) + rho * (3.0 * eu + 4.5 * eu * eu - 1.5 * (ux * ux + uy * uy)));
-}
 
 /// All nine shifted equilibria at once, by opposite pairs (f_k^eq and f_-k^eq share their symmetric part):
 /// about half the operations of nine equilibrium_shifted() calls, equal to them to round-off.
@@ -75,6 +69,20 @@ template <class T>
   pair(2, 4, kW1, uy);
   pair(5, 7, kW2, ux + uy);
   pair(6, 8, kW2, uy - ux);
+}
+
+/// The rigid-body velocity U + omega x (x - x_c) of solid `s` at cell centres (x lanes, row centre y).
+template <class V>
+[[gnu::always_inline]] inline void rigid_velocity(const SolidField& field, std::size_t s, const V& x,
+                                                  double y, V& usx, V& usy) {
+  usx = V{} + (field.ux[s] - field.omega[s] * (y - field.y[s]));
+  usy = field.uy[s] + field.omega[s] * (x - field.x[s]);
+}
+
+/// The x of the centres of the eight cells from local column i0, one per lane.
+template <class V>
+[[gnu::always_inline]] inline V lane_centres(const SolidField& field, std::int64_t i0) {
+  return (static_cast<double>(field.xs + i0) + 0.5) + V{0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0};
 }
 
 }  // namespace detail
@@ -119,9 +127,9 @@ template <class V>
                                                      std::int32_t id, std::int64_t i0, std::int64_t j) {
   const std::size_t s = static_cast<std::size_t>(id);
   const double y = static_cast<double>(field.ys + j) + 0.5;
-  const V x = (static_cast<double>(field.xs + i0) + 0.5) + V{0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0};
-  const V usx = V{} + (field.ux[s] - field.omega[s] * (y - field.y[s]));
-  const V usy = field.uy[s] + field.omega[s] * (x - field.x[s]);
+  const V x = detail::lane_centres<V>(field, i0);
+  V usx, usy;
+  detail::rigid_velocity(field, s, x, y, usx, usy);
   const V drho = f[0] + f[1] + f[2] + f[3] + f[4] + f[5] + f[6] + f[7] + f[8];
   const V jx = f[1] - f[3] + f[5] - f[6] - f[7] + f[8];
   const V jy = f[2] - f[4] + f[5] + f[6] - f[7] - f[8];
@@ -170,14 +178,11 @@ template <class V, class M, class Op, bool kForced>
   }
   const bool single = lo == hi;
   const double y = static_cast<double>(field.ys + j) + 0.5;
-  const double x0 = static_cast<double>(field.xs + i0) + 0.5;
-  const V x = x0 + V{0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0};
+  const V x = detail::lane_centres<V>(field, i0);
   // Solid velocity at each lane's cell centre: U + omega x (x - x_c).
   V usx, usy;
   if (single) {
-    const std::size_t s = static_cast<std::size_t>(lo);
-    usx = V{} + (field.ux[s] - field.omega[s] * (y - field.y[s]));
-    usy = field.uy[s] + field.omega[s] * (x - field.x[s]);
+    detail::rigid_velocity(field, static_cast<std::size_t>(lo), x, y, usx, usy);
   } else {
     for (int l = 0; l < 8; ++l) {
       const std::size_t s = static_cast<std::size_t>(id[l] < 0 ? lo : id[l]);

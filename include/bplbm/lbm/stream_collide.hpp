@@ -102,28 +102,22 @@ void stream_collide_rows_field(const ConstPlanes& src, const Planes& dst, const 
     const std::int32_t* runs = field.runs.data() + j * field.runs_per_row;
     for (; c + kLanes <= end; c += kLanes) {
       const std::int32_t run_class = runs[(c - row) / kLanes];
-      if (run_class != SolidField::kMixedRun) {  // no solid (as stream_collide_rows()), or deep interior
-        Vec8 f[9];
-        for (int k = 0; k < 9; ++k) {
-          f[k] = load8(src[k] + c + offset[k]);
-          __builtin_prefetch(src[k] + c + offset[k] + kPrefetchCells, 0, 0);
-        }
-        if (run_class == SolidField::kFluidRun) {
-          op.template collide<kForced>(f, fx, fy);
-        } else {
-          interior_collide8(f, field, run, SolidField::interior_id(run_class), c - row, j);
-        }
-        for (int k = 0; k < 9; ++k) stream8(dst[k] + c, f[k]);
-        continue;
+      if (run_class == SolidField::kMixedRun) {
+        __builtin_prefetch(field.code.data() + c + kPrefetchCells, 0, 0);
+        __builtin_prefetch(field.weight.data() + c + kPrefetchCells, 0, 0);
       }
-      __builtin_prefetch(field.code.data() + c + kPrefetchCells, 0, 0);
       Vec8 f[9];
       for (int k = 0; k < 9; ++k) {
         f[k] = load8(src[k] + c + offset[k]);
         __builtin_prefetch(src[k] + c + offset[k] + kPrefetchCells, 0, 0);  // a hint: never faults
       }
-      __builtin_prefetch(field.weight.data() + c + kPrefetchCells, 0, 0);
-      field_collide8<Vec8, Mask8, Op, kForced>(f, op, fx, fy, field, run, c, c - row, j, kLanes);
+      if (run_class == SolidField::kFluidRun) {  // as stream_collide_rows()
+        op.template collide<kForced>(f, fx, fy);
+      } else if (run_class == SolidField::kMixedRun) {
+        field_collide8<Vec8, Mask8, Op, kForced>(f, op, fx, fy, field, run, c, c - row, j, kLanes);
+      } else {  // one solid's deep interior
+        interior_collide8(f, field, run, SolidField::interior_id(run_class), c - row, j);
+      }
       for (int k = 0; k < 9; ++k) stream8(dst[k] + c, f[k]);
     }
     if (c < end) {
