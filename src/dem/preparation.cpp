@@ -75,19 +75,15 @@ PreparationReport prepare_sample(DemSystem& sys, const PreparationParams& prm) {
     std::vector<double> radii(p.size());
     for (std::size_t i = 0; i < p.size(); ++i) radii[i] = discs[i].radius;
     sys.set_radii(radii);
-    for (std::size_t i = 0; i < p.size(); ++i) {
-      ParticleStore& q = sys.particles();
-      q.vx[i] = q.vy[i] = q.omega[i] = 0.0;
-    }
+    ParticleStore& q = sys.particles();
+    for (std::size_t i = 0; i < q.size(); ++i) q.vx[i] = q.vy[i] = q.omega[i] = 0.0;
     sys.update_neighbours();
-    rep.final_stress = sys.mean_stress(prm.area);
     if (sys.params().bond) rep.bonds = sys.create_bonds(prm.bond_tolerance, prm.bond_rest_at_current);
   }
   rep.final_stress = sys.mean_stress(prm.area);
-  for (std::size_t i = 0; i < p.size(); ++i) {
+  for (std::size_t i = 0; i < p.size(); ++i) {  // no particle is added or removed here
     rep.max_speed = std::max(rep.max_speed, std::hypot(p.vx[i], p.vy[i]));
-    const std::ptrdiff_t j = static_cast<std::ptrdiff_t>(i);  // no particle is added or removed here
-    rep.max_displacement = std::max(rep.max_displacement, std::hypot(p.x[j] - x0[j], p.y[j] - y0[j]));
+    rep.max_displacement = std::max(rep.max_displacement, std::hypot(p.x[i] - x0[i], p.y[i] - y0[i]));
   }
   return rep;
 }

@@ -159,28 +159,18 @@ CoupledParticles install_particles(const Config& cfg, CoupledSetup setup, lbm::F
         "coverage",
         [c, sys]() {
           io::ArrayGroup g;
-          const std::vector<double> xyr = c->coverage_positions();
           const dem::ParticleStore& p = sys->particles();
           g.ints["id"] = std::vector<std::int64_t>(p.id.begin(), p.id.end());
-          for (int k = 0; k < 3; ++k) {
-            std::vector<double>& v = g.reals[k == 0 ? "x" : (k == 1 ? "y" : "r")];
-            for (std::size_t i = 0; i < p.size(); ++i) v.push_back(xyr[3 * i + static_cast<std::size_t>(k)]);
-          }
+          g.reals["xyr"] = c->coverage_positions();  // x, y, r per particle (lattice units)
           return g;
         },
         [c, sys](const io::ArrayGroup& g) {
           const dem::ParticleStore& p = sys->particles();
           const std::vector<std::int64_t>& id = g.integer("id");
-          const std::vector<double>&x = g.real("x"), &y = g.real("y"), &r = g.real("r");
-          if (id.size() != p.size() || x.size() != p.size() || y.size() != p.size() || r.size() != p.size() ||
+          std::vector<double> xyr = g.real("xyr");
+          if (id.size() != p.size() || xyr.size() != 3 * p.size() ||
               !std::equal(id.begin(), id.end(), p.id.begin()))
             throw std::invalid_argument(g.where + ": the particles differ from the checkpoint's DEM state");
-          std::vector<double> xyr;
-          for (std::size_t i = 0; i < p.size(); ++i) {
-            xyr.push_back(x[i]);
-            xyr.push_back(y[i]);
-            xyr.push_back(r[i]);
-          }
           c->restore_coverage(std::move(xyr));
         }};
   }
