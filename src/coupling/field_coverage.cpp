@@ -17,6 +17,8 @@ FieldCoverage::FieldCoverage(std::size_t solids, const parallel::Box& box, const
       interior_(interior),
       cache_(solids) {
   if (!(tolerance >= 0.0)) throw std::invalid_argument("FieldCoverage: the tolerance must be >= 0");
+  if (solids >= static_cast<std::size_t>(lbm::SolidField::kMaxSolids))
+    throw std::invalid_argument("FieldCoverage: at most 8388607 solids");
   const std::size_t n = static_cast<std::size_t>(grid.plane);
   count_.assign(n, 0);
   key_.assign(n, 0);
@@ -133,13 +135,24 @@ void FieldCoverage::resolve(lbm::SolidField& field) {
     const std::int64_t i0 = (static_cast<std::int64_t>(r) % field.runs_per_row) * 8;
     const std::size_t c = static_cast<std::size_t>(grid_.index(i0, j));
     const std::int32_t first = field.code[c];
-    bool fluid = true, interior = first <= -3;
+    bool fluid = true, interior = first <= -3, one = true;
+    std::int32_t solid = -1;
+    unsigned inner = 0;
     for (std::size_t l = 0; l < 8; ++l) {
       const std::int32_t code = field.code[c + l];
       fluid = fluid && (code == lbm::SolidField::kNone || code == lbm::SolidField::kListed);
       interior = interior && code == first;
+      if (code >= 0 || code <= -3) {
+        const std::int32_t id = code >= 0 ? code : lbm::SolidField::interior_id(code);
+        one = one && (solid < 0 || id == solid);
+        solid = id;
+        inner |= static_cast<unsigned>(code <= -3) << l;
+      }
     }
-    field.runs[r] = fluid ? lbm::SolidField::kFluidRun : (interior ? first : lbm::SolidField::kMixedRun);
+    field.runs[r] = fluid      ? lbm::SolidField::kFluidRun
+                    : interior ? first
+                    : one      ? lbm::SolidField::one_solid_run(solid, inner)
+                               : lbm::SolidField::kMixedRun;
   }
   dirty_runs_.clear();
   dirty_.clear();

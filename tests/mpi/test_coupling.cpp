@@ -294,4 +294,61 @@ TEST(Coupling, DenseFieldRestoredFromCachedPositionsEqualsTheOriginal) {
   EXPECT_GT(total, 0.0);
 }
 
+TEST(Coupling, RunClassesFollowTheCellCodes) {
+  // Each run of eight owned cells is classed by its codes: no solid, one solid's deep interior, one
+  // solid's edge (with its interior lanes) or several solids; the kernel trusts the class instead of the
+  // codes, so a wrong class would collide cells by the wrong rule.
+  parallel::Decomposition dec(MPI_COMM_WORLD, kNx, kNy, true, true);
+  lbm::Fluid fluid = periodic_fluid(dec);
+  lbm::SolidField field;
+  coupling::FieldCoverage coverage(4, dec.box(), fluid.grid(), coupling::Weighting::kNobleTorczynski, kTau,
+                                   0.05, true, field);
+  std::vector<lbm::SolidCell> shared;
+  using F = lbm::SolidField;
+  long seen[4] = {0, 0, 0, 0};  // fluid, interior, one solid, several
+  for (int s = 0; s < 12; ++s) {
+    std::vector<coupling::SolidDisc> discs = moving_discs(s);
+    discs[0].disc.r = 9.5;  // wide enough for runs of eight interior cells
+    coverage.update(discs, field, shared);
+    const lbm::LocalGrid& g = fluid.grid();
+    for (std::int64_t j = 0; j < g.ym; ++j) {
+      for (std::int64_t r = 0; r < field.runs_per_row; ++r) {
+        std::vector<std::int32_t> ids;
+        unsigned inner = 0;
+        bool one_interior = true;
+        const std::int32_t first = field.code[static_cast<std::size_t>(g.index(8 * r, j))];
+        for (int l = 0; l < 8; ++l) {
+          const std::int32_t code = field.code[static_cast<std::size_t>(g.index(8 * r + l, j))];
+          one_interior = one_interior && code <= -3 && code == first;
+          if (code >= 0) ids.push_back(code);
+          if (code <= -3) {
+            ids.push_back(F::interior_id(code));
+            inner |= 1u << l;
+          }
+        }
+        const std::int32_t run = field.runs[static_cast<std::size_t>(j * field.runs_per_row + r)];
+        bool one = !ids.empty();
+        for (std::int32_t id : ids) one = one && id == ids[0];
+        if (ids.empty()) {
+          EXPECT_EQ(run, F::kFluidRun);
+          ++seen[0];
+        } else if (one_interior) {
+          EXPECT_EQ(run, first);
+          ++seen[1];
+        } else if (one) {
+          ASSERT_GE(run, 0);
+          EXPECT_EQ(F::run_solid(run), ids[0]);
+          EXPECT_EQ(F::run_inner(run), inner);
+          ++seen[2];
+        } else {
+          EXPECT_EQ(run, F::kMixedRun);
+          ++seen[3];
+        }
+      }
+    }
+  }
+  MPI_Allreduce(MPI_IN_PLACE, seen, 4, MPI_LONG, MPI_SUM, dec.comm());
+  for (long n : seen) EXPECT_GT(n, 0) << seen[0] << " " << seen[1] << " " << seen[2] << " " << seen[3];
+}
+
 }  // namespace

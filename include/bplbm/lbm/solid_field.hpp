@@ -40,10 +40,18 @@ struct SolidField {
   std::vector<double> momentum;
   // Per run of eight owned cells of a row (run r of row j, cells 8r..8r+7; index j * runs_per_row + r; a
   // row's last run of fewer than eight is not classed): kFluidRun (no solid), interior_code(id) (all eight
-  // deep interior of one solid) or kMixedRun. Lets the kernel take fluid and interior runs without reading
-  // the per-cell arrays.
+  // deep interior of one solid), one_solid_run(id, inner) (cells of one solid and fluid or listed cells;
+  // bit l of `inner` set where cell 8r + l is a deep interior cell) or kMixedRun (cells of several
+  // solids). Lets the kernel take fluid and interior runs without reading the per-cell arrays, and runs of
+  // one solid's edge without reading the codes.
   static constexpr std::int32_t kFluidRun = -1;
   static constexpr std::int32_t kMixedRun = -2;
+  static constexpr std::int32_t kMaxSolids = 1 << 23;  // one_solid_run() fits an int32
+  static constexpr std::int32_t one_solid_run(std::int32_t id, unsigned inner) {
+    return (id << 8) | static_cast<std::int32_t>(inner & 0xffu);
+  }
+  static constexpr std::int32_t run_solid(std::int32_t run) { return run >> 8; }
+  static constexpr unsigned run_inner(std::int32_t run) { return static_cast<unsigned>(run) & 0xffu; }
   std::vector<std::int32_t> runs;
   std::int64_t runs_per_row = 0;
 };
@@ -139,6 +147,121 @@ template <class V>
   run.add(field, id, gx, gy, (x - field.x[s]) * gy - (y - field.y[s]) * gx);
 }
 
+/// The collision of eight cells of which the solid lanes belong to one solid or several: lanes with w = 0
+/// get the fluid collision, partially saturated lanes (0 < w <= 1, not inner) the rule of
+/// partially_saturated_collide() for one slot, inner lanes that of interior_collide(). (usx, usy) is each
+/// lane's solid velocity; (gx, gy) returns each lane's momentum to its solid (zero in fluid lanes).
+template <class V, class M, class Op, bool kForced>
+[[gnu::always_inline]] inline void psm_collide8(V* f, const Op& op, double fx, double fy, const V& drho,
+                                                const V& rho, const V& jx, const V& jy, const V& usx,
+                                                const V& usy, const V& w, const M& is_inner, V& gx, V& gy) {
+  using namespace d2q9;
+  const V pre[kQ] = {f[0], f[1], f[2], f[3], f[4], f[5], f[6], f[7], f[8]};
+  const V inv_rho = 1.0 / rho;
+  V ux = jx * inv_rho;
+  V uy = jy * inv_rho;
+  if constexpr (kForced) {
+    ux += 0.5 * fx * inv_rho;
+    uy += 0.5 * fy * inv_rho;
+  }
+  constexpr bool kFused = std::is_same_v<Op, Trt>;
+  if constexpr (!kFused) {
+    bool all_solid = true;
+    for (int l = 0; l < static_cast<int>(sizeof(V) / sizeof(double)); ++l)
+      all_solid = all_solid && w[l] == 1.0;
+    if (!all_solid) op.template collide<kForced>(f, fx, fy);  // f: the fluid collision
+  }
+  // Omega^S_k = f_-k - f_k + f_k^eq(rho, U_s) - f_-k^eq(rho, u), by opposite pairs (the equilibria made
+  // on the fly, which keeps the kernel within the vector registers). On a pair (k, o = -k) its symmetric
+  // part is S = eq_s^+ - eq_f^+ and its antisymmetric part A = eq_s^- + eq_f^- - (f_k - f_o); the blend
+  // (1 - B) fluid + B Omega^S is made on the parts too.
+  const V usq_s = 1.5 * (usx * usx + usy * usy), usq_f = 1.5 * (ux * ux + uy * uy);
+  const V uf = ux * fx + uy * fy;
+  {
+    const V eq_s0 = kW0 * (drho - rho * usq_s), eq_f0 = kW0 * (drho - rho * usq_f);
+    V fluid_delta;
+    if constexpr (kFused) {
+      fluid_delta = op.omega_plus * (eq_f0 - pre[0]);
+      if constexpr (kForced) fluid_delta += (1.0 - 0.5 * op.omega_plus) * kW0 * (-3.0 * uf);
+    } else {
+      fluid_delta = f[0] - pre[0];
+    }
+    const V out = pre[0] + (fluid_delta + w * ((eq_s0 - eq_f0) - fluid_delta));
+    f[0] = is_inner ? eq_s0 : out;
+  }
+  V mx{}, my{};
+  auto pair = [&](int k, int o, double wk, const V& eu_s, const V& eu_f, double ex, double ey) {
+    // The fluid equilibria as Trt::collide() makes them (so that fluid lanes match it bit for bit).
+    const V eq_plus = wk * (drho + rho * (4.5 * eu_f * eu_f - usq_f));
+    const V eq_minus = wk * rho * 3.0 * eu_f;
+    const V eqs_plus = wk * (drho + rho * (4.5 * eu_s * eu_s - usq_s));
+    const V eqs_minus = wk * rho * 3.0 * eu_s;
+    const V sym = eqs_plus - eq_plus, anti = (eqs_minus + eq_minus) - (pre[k] - pre[o]);
+    V d_plus, d_minus;
+    if constexpr (kFused) {
+      // TRT on the pair: symmetric and antisymmetric parts relaxed apart (collision.hpp).
+      const V f_plus = 0.5 * (pre[k] + pre[o]), f_minus = 0.5 * (pre[k] - pre[o]);
+      d_plus = op.omega_plus * (eq_plus - f_plus);
+      d_minus = op.omega_minus * (eq_minus - f_minus);
+      if constexpr (kForced) {
+        const double ef = ex * fx + ey * fy;
+        d_plus += (1.0 - 0.5 * op.omega_plus) * wk * (9.0 * eu_f * ef - 3.0 * uf);
+        d_minus += (1.0 - 0.5 * op.omega_minus) * wk * 3.0 * ef;
+      }
+    } else {
+      d_plus = 0.5 * ((f[k] - pre[k]) + (f[o] - pre[o]));
+      d_minus = 0.5 * ((f[k] - pre[k]) - (f[o] - pre[o]));
+    }
+    const V p = d_plus + w * (sym - d_plus), m = d_minus + w * (anti - d_minus);
+    f[k] = is_inner ? eqs_plus + eqs_minus : pre[k] + (p + m);
+    f[o] = is_inner ? eqs_plus - eqs_minus : pre[o] + (p - m);
+    // Omega_k - Omega_o = 2 A (e_-k = -e_k).
+    if (ex != 0.0) mx += ex * anti;
+    if (ey != 0.0) my += ey * anti;
+  };
+  pair(1, 3, kW1, usx, ux, 1.0, 0.0);
+  pair(2, 4, kW1, usy, uy, 0.0, 1.0);
+  pair(5, 7, kW2, usx + usy, ux + uy, 1.0, 1.0);
+  pair(6, 8, kW2, usy - usx, uy - ux, -1.0, 1.0);
+  mx *= 2.0;
+  my *= 2.0;
+  // Momentum to the solids: -B sum_k Omega_k e_k in partially saturated lanes (w = 0 in fluid lanes),
+  // j - rho U_s in interior lanes.
+  gx = is_inner ? jx - rho * usx : -w * mx;
+  gy = is_inner ? jy - rho * usy : -w * my;
+}
+
+/// Lane l's bit, one per lane: {1, 2, 4, ..., 128}.
+template <class M>
+[[gnu::always_inline]] inline M lane_bits() {
+  return M{1, 2, 4, 8, 16, 32, 64, 128};
+}
+
+/// Eight cells of one run_class one_solid_run(id, inner) (cells i0..i0+7 of local row j, plane offset c):
+/// psm_collide8() with every solid lane's velocity from solid `id`, and no codes read.
+template <class V, class M, class Op, bool kForced>
+[[gnu::always_inline]] inline void one_solid_collide8(V* f, const Op& op, double fx, double fy,
+                                                      SolidField& field, MomentumRun<V>& run,
+                                                      std::ptrdiff_t c, std::int64_t i0, std::int64_t j,
+                                                      std::int32_t run_class) {
+  const std::int32_t id = SolidField::run_solid(run_class);
+  const std::size_t s = static_cast<std::size_t>(id);
+  const M is_inner = (lane_bits<M>() & static_cast<std::int64_t>(SolidField::run_inner(run_class))) != 0;
+  const double y = static_cast<double>(field.ys + j) + 0.5;
+  const V x = detail::lane_centres<V>(field, i0);
+  V usx, usy;
+  detail::rigid_velocity(field, s, x, y, usx, usy);
+  const V drho = f[0] + f[1] + f[2] + f[3] + f[4] + f[5] + f[6] + f[7] + f[8];
+  const V rho = 1.0 + drho;
+  const V jx = f[1] - f[3] + f[5] - f[6] - f[7] + f[8];
+  const V jy = f[2] - f[4] + f[5] + f[6] - f[7] - f[8];
+  V w;
+  __builtin_memcpy(&w, &field.weight[static_cast<std::size_t>(c)], sizeof(V));
+  V gx, gy;
+  psm_collide8<V, M, Op, kForced>(f, op, fx, fy, drho, rho, jx, jy, usx, usy, w, is_inner, gx, gy);
+  run.add(field, id, gx, gy, (x - field.x[s]) * gy - (y - field.y[s]) * gx);
+}
+
 /// Collides eight cells in lanes of `f` (pre-collision in, post-collision out) with the field: lanes of
 /// no solid (and listed lanes) get the fluid collision, partially saturated lanes the rule of
 /// partially_saturated_collide() for one slot, interior lanes that of interior_collide(). `c` is the plane
@@ -225,84 +348,11 @@ template <class V, class M, class Op, bool kForced>
     for (int l = 0; l < 8; ++l) w[l] = l < lanes ? field.weight[static_cast<std::size_t>(c + l)] : 0.0;
   }
   // w is 0 in fluid and listed lanes and 1 in interior lanes (the field stores it so); interior lanes
-  // take eq_s below.
+  // take eq_s.
   const M is_inner = inner != 0.0;
-  const V pre[kQ] = {f[0], f[1], f[2], f[3], f[4], f[5], f[6], f[7], f[8]};
-  const V inv_rho = 1.0 / rho;
-  V ux = jx * inv_rho;
-  V uy = jy * inv_rho;
-  if constexpr (kForced) {
-    ux += 0.5 * fx * inv_rho;
-    uy += 0.5 * fy * inv_rho;
-  }
-  constexpr bool kFused = std::is_same_v<Op, Trt>;
-  if constexpr (!kFused) {
-    bool all_solid = true;
-    for (int l = 0; l < 8; ++l) all_solid = all_solid && w[l] == 1.0;
-    if (!all_solid) op.template collide<kForced>(f, fx, fy);  // f: the fluid collision
-  }
-  // Omega^S_k = f_-k - f_k + f_k^eq(rho, U_s) - f_-k^eq(rho, u), by opposite pairs (the equilibria made
-  // on the fly, which keeps the kernel within the vector registers).
-  const V usq_s = 1.5 * (usx * usx + usy * usy), usq_f = 1.5 * (ux * ux + uy * uy);
-  const V one_w = 1.0 - w;
-  const V uf = ux * fx + uy * fy;
-  auto blend = [&](int k, const V& fluid_delta, const V& omega_s, const V& eq_s_k) {
-    const V out = pre[k] + one_w * fluid_delta + w * omega_s;
-    f[k] = is_inner ? eq_s_k : out;
-  };
-  {
-    const V eq_s0 = kW0 * (drho - rho * usq_s), eq_f0 = kW0 * (drho - rho * usq_f);
-    V out;
-    if constexpr (kFused) {
-      out = pre[0] + one_w * (op.omega_plus * (eq_f0 - pre[0]));
-      if constexpr (kForced) out += one_w * ((1.0 - 0.5 * op.omega_plus) * kW0 * (-3.0 * uf));
-    } else {
-      out = pre[0] + one_w * (f[0] - pre[0]);
-    }
-    out += w * (eq_s0 - eq_f0);
-    f[0] = is_inner ? eq_s0 : out;
-  }
-  V mx{}, my{};
-  auto pair = [&](int k, int o, double wk, const V& eu_s, const V& eu_f, double ex, double ey) {
-    // The fluid equilibria as Trt::collide() makes them (so that fluid lanes match it bit for bit).
-    const V eq_plus = wk * (drho + rho * (4.5 * eu_f * eu_f - usq_f));
-    const V eq_minus = wk * rho * 3.0 * eu_f;
-    const V eqs_plus = wk * (drho + rho * (4.5 * eu_s * eu_s - usq_s));
-    const V eqs_minus = wk * rho * 3.0 * eu_s;
-    const V eq_s_k = eqs_plus + eqs_minus, eq_s_o = eqs_plus - eqs_minus;
-    const V eq_f_k = eq_plus + eq_minus, eq_f_o = eq_plus - eq_minus;
-    const V d = pre[o] - pre[k];
-    const V omega_k = d + eq_s_k - eq_f_o, omega_o = (eq_s_o - eq_f_k) - d;
-    V delta_k, delta_o;
-    if constexpr (kFused) {
-      // TRT on the pair: symmetric and antisymmetric parts relaxed apart (collision.hpp).
-      const V f_plus = 0.5 * (pre[k] + pre[o]), f_minus = 0.5 * (pre[k] - pre[o]);
-      V d_plus = op.omega_plus * (eq_plus - f_plus);
-      V d_minus = op.omega_minus * (eq_minus - f_minus);
-      if constexpr (kForced) {
-        const double ef = ex * fx + ey * fy;
-        d_plus += (1.0 - 0.5 * op.omega_plus) * wk * (9.0 * eu_f * ef - 3.0 * uf);
-        d_minus += (1.0 - 0.5 * op.omega_minus) * wk * 3.0 * ef;
-      }
-      delta_k = d_plus + d_minus;
-      delta_o = d_plus - d_minus;
-    } else {
-      delta_k = f[k] - pre[k];
-      delta_o = f[o] - pre[o];
-    }
-    blend(k, delta_k, omega_k, eq_s_k);
-    blend(o, delta_o, omega_o, eq_s_o);
-    const V diff = omega_k - omega_o;  // e_-k = -e_k
-    if (ex != 0.0) mx += ex * diff;
-    if (ey != 0.0) my += ey * diff;
-  };
-  pair(1, 3, kW1, usx, ux, 1.0, 0.0);
-  pair(2, 4, kW1, usy, uy, 0.0, 1.0);
-  pair(5, 7, kW2, usx + usy, ux + uy, 1.0, 1.0);
-  pair(6, 8, kW2, usy - usx, uy - ux, -1.0, 1.0);
-  // Momentum to the solids: -B sum_k Omega_k e_k in partially saturated lanes (w = 0 in fluid lanes),
-  // j - rho U_s in interior lanes.
-  give(is_inner ? jx - rho * usx : -w * mx, is_inner ? jy - rho * usy : -w * my);
+  V gx, gy;
+  psm_collide8<V, M, Op, kForced>(f, op, fx, fy, drho, rho, jx, jy, usx, usy, w, is_inner, gx, gy);
+  give(gx, gy);
 }
 
 }  // namespace bplbm::lbm

@@ -102,10 +102,10 @@ void stream_collide_rows_field(const ConstPlanes& src, const Planes& dst, const 
     const std::int32_t* runs = field.runs.data() + j * field.runs_per_row;
     for (; c + kLanes <= end; c += kLanes) {
       const std::int32_t run_class = runs[(c - row) / kLanes];
-      if (run_class == SolidField::kMixedRun) {
+      if (run_class == SolidField::kMixedRun)
         __builtin_prefetch(field.code.data() + c + kPrefetchCells, 0, 0);
+      if (run_class >= 0 || run_class == SolidField::kMixedRun)
         __builtin_prefetch(field.weight.data() + c + kPrefetchCells, 0, 0);
-      }
       Vec8 f[9];
       for (int k = 0; k < 9; ++k) {
         f[k] = load8(src[k] + c + offset[k]);
@@ -113,6 +113,8 @@ void stream_collide_rows_field(const ConstPlanes& src, const Planes& dst, const 
       }
       if (run_class == SolidField::kFluidRun) {  // as stream_collide_rows()
         op.template collide<kForced>(f, fx, fy);
+      } else if (run_class >= 0) {  // one solid's edge
+        one_solid_collide8<Vec8, Mask8, Op, kForced>(f, op, fx, fy, field, run, c, c - row, j, run_class);
       } else if (run_class == SolidField::kMixedRun) {
         field_collide8<Vec8, Mask8, Op, kForced>(f, op, fx, fy, field, run, c, c - row, j, kLanes);
       } else {  // one solid's deep interior
