@@ -47,7 +47,7 @@ double rectangle_disc_area(double x0, double x1, double y0, double y1, const Dis
     const double u = cuts[k], v = cuts[k + 1];
     if (v <= u) continue;
     const double hm = half_chord(0.5 * (u + v), r);
-    const bool top_is_edge = y1<hm, bottom_is_edge = y0> - hm;
+    const bool top_is_edge = (y1 < hm), bottom_is_edge = (y0 > -hm);
     const double top = top_is_edge ? y1 : hm, bottom = bottom_is_edge ? y0 : -hm;
     if (top <= bottom) continue;
     const double chord = half_chord_integral(v, r) - half_chord_integral(u, r);

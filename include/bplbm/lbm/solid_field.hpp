@@ -79,6 +79,14 @@ template <class T>
   pair(6, 8, kW2, uy - ux);
 }
 
+/// rho - 1 and the momentum (jx, jy) of the (shifted) populations `f`, summed as the collision operators do.
+template <class V>
+[[gnu::always_inline]] inline void density_momentum(const V* f, V& drho, V& jx, V& jy) {
+  drho = f[0] + f[1] + f[2] + f[3] + f[4] + f[5] + f[6] + f[7] + f[8];
+  jx = f[1] - f[3] + f[5] - f[6] - f[7] + f[8];
+  jy = f[2] - f[4] + f[5] + f[6] - f[7] - f[8];
+}
+
 /// The rigid-body velocity U + omega x (x - x_c) of solid `s` at cell centres (x lanes, row centre y).
 template <class V>
 [[gnu::always_inline]] inline void rigid_velocity(const SolidField& field, std::size_t s, const V& x,
@@ -138,9 +146,8 @@ template <class V>
   const V x = detail::lane_centres<V>(field, i0);
   V usx, usy;
   detail::rigid_velocity(field, s, x, y, usx, usy);
-  const V drho = f[0] + f[1] + f[2] + f[3] + f[4] + f[5] + f[6] + f[7] + f[8];
-  const V jx = f[1] - f[3] + f[5] - f[6] - f[7] + f[8];
-  const V jy = f[2] - f[4] + f[5] + f[6] - f[7] - f[8];
+  V drho, jx, jy;
+  detail::density_momentum(f, drho, jx, jy);
   const V rho = 1.0 + drho;
   detail::equilibria_t(rho, usx, usy, f);
   const V gx = jx - rho * usx, gy = jy - rho * usy;
@@ -251,10 +258,9 @@ template <class V, class M, class Op, bool kForced>
   const V x = detail::lane_centres<V>(field, i0);
   V usx, usy;
   detail::rigid_velocity(field, s, x, y, usx, usy);
-  const V drho = f[0] + f[1] + f[2] + f[3] + f[4] + f[5] + f[6] + f[7] + f[8];
+  V drho, jx, jy;
+  detail::density_momentum(f, drho, jx, jy);
   const V rho = 1.0 + drho;
-  const V jx = f[1] - f[3] + f[5] - f[6] - f[7] + f[8];
-  const V jy = f[2] - f[4] + f[5] + f[6] - f[7] - f[8];
   V w;
   __builtin_memcpy(&w, &field.weight[static_cast<std::size_t>(c)], sizeof(V));
   V gx, gy;
@@ -313,10 +319,9 @@ template <class V, class M, class Op, bool kForced>
       usy[l] = field.uy[s] + field.omega[s] * (x[l] - field.x[s]);
     }
   }
-  const V drho = f[0] + f[1] + f[2] + f[3] + f[4] + f[5] + f[6] + f[7] + f[8];
+  V drho, jx, jy;
+  detail::density_momentum(f, drho, jx, jy);
   const V rho = 1.0 + drho;
-  const V jx = f[1] - f[3] + f[5] - f[6] - f[7] + f[8];
-  const V jy = f[2] - f[4] + f[5] + f[6] - f[7] - f[8];
   // Gives each lane's momentum (gx, gy) to its solid (zero in fluid lanes).
   auto give = [&](const V& gx, const V& gy) {
     if (single) {
@@ -333,15 +338,7 @@ template <class V, class M, class Op, bool kForced>
       out[2] += (x[l] - field.x[s]) * gy[l] - (y - field.y[s]) * gx[l];
     }
   };
-  if (inner_bits == 0xffu) {  // deep interior only: equilibrium, the solid takes j - rho U_s
-    detail::equilibria_t(rho, usx, usy, f);
-    give(jx - rho * usx, jy - rho * usy);
-    return;
-  }
-  V w, inner;
-  alignas(64) double innera[8];
-  for (int l = 0; l < 8; ++l) innera[l] = static_cast<double>((inner_bits >> l) & 1u);
-  __builtin_memcpy(&inner, innera, sizeof(V));
+  V w;
   if (lanes == 8) {
     __builtin_memcpy(&w, &field.weight[static_cast<std::size_t>(c)], sizeof(V));
   } else {
@@ -349,7 +346,7 @@ template <class V, class M, class Op, bool kForced>
   }
   // w is 0 in fluid and listed lanes and 1 in interior lanes (the field stores it so); interior lanes
   // take eq_s.
-  const M is_inner = inner != 0.0;
+  const M is_inner = (lane_bits<M>() & static_cast<std::int64_t>(inner_bits)) != 0;
   V gx, gy;
   psm_collide8<V, M, Op, kForced>(f, op, fx, fy, drho, rho, jx, jy, usx, usy, w, is_inner, gx, gy);
   give(gx, gy);

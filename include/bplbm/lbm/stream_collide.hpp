@@ -57,6 +57,16 @@ inline void stream8(double* p, const Vec8& v) {
 #endif
 }
 
+/// Gathers the populations streaming into the eight cells from plane offset c (pull), and hints the
+/// cache lines kPrefetchCells ahead in every stream.
+[[gnu::always_inline]] inline void pull8(const ConstPlanes& src, std::ptrdiff_t c,
+                                         const std::array<std::ptrdiff_t, d2q9::kQ>& offset, Vec8* f) {
+  for (int k = 0; k < d2q9::kQ; ++k) {
+    f[k] = load8(src[k] + c + offset[k]);
+    __builtin_prefetch(src[k] + c + offset[k] + kPrefetchCells, 0, 0);  // a hint: never faults
+  }
+}
+
 /// Streams and collides rows j0 <= j < j1 of the owned box: dst(x) = collide(src(x - e_k)).
 template <class Op, bool kForced>
 void stream_collide_rows(const ConstPlanes& src, const Planes& dst, const LocalGrid& g, std::int64_t j0,
@@ -67,10 +77,7 @@ void stream_collide_rows(const ConstPlanes& src, const Planes& dst, const LocalG
     std::ptrdiff_t c = row;
     for (; c + kLanes <= end; c += kLanes) {
       Vec8 f[9];
-      for (int k = 0; k < 9; ++k) {
-        f[k] = load8(src[k] + c + offset[k]);
-        __builtin_prefetch(src[k] + c + offset[k] + kPrefetchCells, 0, 0);  // a hint: never faults
-      }
+      pull8(src, c, offset, f);
       op.template collide<kForced>(f, fx, fy);
       for (int k = 0; k < 9; ++k) stream8(dst[k] + c, f[k]);
     }
@@ -107,10 +114,7 @@ void stream_collide_rows_field(const ConstPlanes& src, const Planes& dst, const 
       if (run_class >= 0 || run_class == SolidField::kMixedRun)
         __builtin_prefetch(field.weight.data() + c + kPrefetchCells, 0, 0);
       Vec8 f[9];
-      for (int k = 0; k < 9; ++k) {
-        f[k] = load8(src[k] + c + offset[k]);
-        __builtin_prefetch(src[k] + c + offset[k] + kPrefetchCells, 0, 0);  // a hint: never faults
-      }
+      pull8(src, c, offset, f);
       if (run_class == SolidField::kFluidRun) {  // as stream_collide_rows()
         op.template collide<kForced>(f, fx, fy);
       } else if (run_class >= 0) {  // one solid's edge
