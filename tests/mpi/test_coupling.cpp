@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <mpi.h>
 
+#include <array>
 #include <cmath>
 #include <vector>
 
@@ -11,6 +12,7 @@
 #include "bplbm/coupling/field_coverage.hpp"
 #include "bplbm/lbm/fluid.hpp"
 #include "bplbm/parallel/decomposition.hpp"
+#include "gather_moments.hpp"
 
 namespace {
 
@@ -25,18 +27,19 @@ struct Result {
   double momentum_before = 0.0, momentum_after = 0.0;  // x momentum of the fluid around the last step
 };
 
-double fluid_momentum_x(const lbm::Fluid& fluid, MPI_Comm comm) {
+// The fluid's momentum (x, y) summed over all ranks.
+std::array<double, 2> fluid_momentum(const lbm::Fluid& fluid, MPI_Comm comm) {
   const auto& b = fluid.decomposition().box();
-  double p = 0.0;
+  std::array<double, 2> p = {0.0, 0.0};
   for (std::int64_t j = 0; j < b.ym; ++j) {
     for (std::int64_t i = 0; i < b.xm; ++i) {
       const lbm::Moments m = fluid.moments(i, j);
-      p += m.rho * m.ux;
+      p[0] += m.rho * m.ux;
+      p[1] += m.rho * m.uy;
     }
   }
-  double total = 0.0;
-  MPI_Allreduce(&p, &total, 1, MPI_DOUBLE, MPI_SUM, comm);
-  return total;
+  MPI_Allreduce(MPI_IN_PLACE, p.data(), 2, MPI_DOUBLE, MPI_SUM, comm);
+  return p;
 }
 
 // A periodic TRT lattice of kNx x kNy cells with body force (force_x, 0).
@@ -47,24 +50,6 @@ lbm::Fluid periodic_fluid(const parallel::Decomposition& dec, double force_x = 0
   params.collision = lbm::Trt::from_tau(kTau, 0.1875);
   params.force_x = force_x;
   return lbm::Fluid(dec, params, sides);
-}
-
-// rho, ux, uy of every global cell, on every rank.
-std::vector<double> gather_fields(const lbm::Fluid& fluid, MPI_Comm comm) {
-  const auto& b = fluid.decomposition().box();
-  std::vector<double> local(static_cast<std::size_t>(3 * kNx * kNy), 0.0);
-  for (std::int64_t j = 0; j < b.ym; ++j) {
-    for (std::int64_t i = 0; i < b.xm; ++i) {
-      const lbm::Moments m = fluid.moments(i, j);
-      const std::size_t g = static_cast<std::size_t>(3 * ((b.ys + j) * kNx + b.xs + i));
-      local[g] = m.rho;
-      local[g + 1] = m.ux;
-      local[g + 2] = m.uy;
-    }
-  }
-  std::vector<double> fields(local.size());
-  MPI_Allreduce(local.data(), fields.data(), static_cast<int>(local.size()), MPI_DOUBLE, MPI_SUM, comm);
-  return fields;
 }
 
 Result run(MPI_Comm comm, int steps, coupling::Weighting weighting, bool with_solids,
@@ -85,14 +70,14 @@ Result run(MPI_Comm comm, int steps, coupling::Weighting weighting, bool with_so
   }
   Result r;
   for (int s = 0; s < steps; ++s) {
-    if (s == steps - 1) r.momentum_before = fluid_momentum_x(fluid, comm);
+    if (s == steps - 1) r.momentum_before = fluid_momentum(fluid, comm)[0];
     fluid.exchange_halo();
     fluid.fill_boundaries();
     fluid.stream_collide();
   }
-  r.momentum_after = fluid_momentum_x(fluid, comm);
+  r.momentum_after = fluid_momentum(fluid, comm)[0];
   r.forces = coupling::solid_forces(fluid.solid_cells(), discs, dec.box(), fluid.grid(), comm);
-  r.fields = gather_fields(fluid, comm);
+  r.fields = test_support::gather_moments(fluid, kNx, kNy, comm);
   return r;
 }
 
@@ -170,7 +155,7 @@ Result run_moving(MPI_Comm comm, int steps, bool field, double tolerance, bool i
   r.forces =
       field ? coupling::solid_forces(solid_field, fluid.solid_cells(), discs, dec.box(), fluid.grid(), comm)
             : coupling::solid_forces(fluid.solid_cells(), discs, dec.box(), fluid.grid(), comm);
-  r.fields = gather_fields(fluid, comm);
+  r.fields = test_support::gather_moments(fluid, kNx, kNy, comm);
   if (field) fluid.set_solid_field(nullptr);
   return r;
 }
@@ -222,30 +207,16 @@ TEST(Coupling, DenseFieldConservesMomentumWithEquilibriumInteriors) {
   coupling::FieldCoverage dense(discs.size(), dec.box(), fluid.grid(), coupling::Weighting::kNobleTorczynski,
                                 kTau, 0.0, true, field);
   fluid.set_solid_field(&field);
-  auto momentum = [&](double& px, double& py) {
-    const auto& b = dec.box();
-    double p[2] = {0.0, 0.0};
-    for (std::int64_t j = 0; j < b.ym; ++j)
-      for (std::int64_t i = 0; i < b.xm; ++i) {
-        const lbm::Moments m = fluid.moments(i, j);
-        p[0] += m.rho * m.ux;
-        p[1] += m.rho * m.uy;
-      }
-    MPI_Allreduce(MPI_IN_PLACE, p, 2, MPI_DOUBLE, MPI_SUM, dec.comm());
-    px = p[0];
-    py = p[1];
-  };
-  double before_x = 0.0, before_y = 0.0, after_x = 0.0, after_y = 0.0;
   for (int s = 0; s < 20; ++s) {
     discs = moving_discs(s);
     std::vector<lbm::SolidCell> shared;
     dense.update(discs, field, shared);
     fluid.set_solid_cells(std::move(shared));
-    momentum(before_x, before_y);
+    const std::array<double, 2> before = fluid_momentum(fluid, dec.comm());
     fluid.exchange_halo();
     fluid.fill_boundaries();
     fluid.stream_collide();
-    momentum(after_x, after_y);
+    const std::array<double, 2> after = fluid_momentum(fluid, dec.comm());
     double gx = 0.0, gy = 0.0;
     for (const coupling::SolidForce& f :
          coupling::solid_forces(field, fluid.solid_cells(), discs, dec.box(), fluid.grid(), dec.comm())) {
@@ -253,8 +224,8 @@ TEST(Coupling, DenseFieldConservesMomentumWithEquilibriumInteriors) {
       gy += f.fy;
     }
     EXPECT_GT(std::abs(gx) + std::abs(gy), 1e-6);
-    EXPECT_NEAR(before_x - after_x, gx, 1e-12);
-    EXPECT_NEAR(before_y - after_y, gy, 1e-12);
+    EXPECT_NEAR(before[0] - after[0], gx, 1e-12);
+    EXPECT_NEAR(before[1] - after[1], gy, 1e-12);
   }
   fluid.set_solid_field(nullptr);
 }

@@ -8,6 +8,7 @@
 
 #include "bplbm/lbm/fluid.hpp"
 #include "bplbm/parallel/decomposition.hpp"
+#include "gather_moments.hpp"
 
 namespace {
 
@@ -21,7 +22,8 @@ struct Case {
 
 // Runs `steps` steps on `comm` and returns (rho, ux, uy) of every global cell, on every rank.
 std::vector<double> run(const Case& c, MPI_Comm comm, int steps) {
-  const bool px = c.sides[0].type == lbm::SideType::kPeriodic, py = c.sides[2].type == lbm::SideType::kPeriodic;
+  const bool px = c.sides[0].type == lbm::SideType::kPeriodic,
+             py = c.sides[2].type == lbm::SideType::kPeriodic;
   parallel::Decomposition dec(comm, c.nx, c.ny, px, py);
   lbm::Fluid fluid(dec, c.params, c.sides);
   const double kx = 2.0 * M_PI / static_cast<double>(c.nx), ky = 2.0 * M_PI / static_cast<double>(c.ny);
@@ -37,21 +39,7 @@ std::vector<double> run(const Case& c, MPI_Comm comm, int steps) {
     fluid.fill_boundaries();
     fluid.stream_collide();
   }
-  std::vector<double> local(static_cast<std::size_t>(3 * c.nx * c.ny), 0.0);
-  const auto& b = dec.box();
-  for (std::int64_t j = 0; j < b.ym; ++j) {
-    for (std::int64_t i = 0; i < b.xm; ++i) {
-      const lbm::Moments m = fluid.moments(i, j);
-      const std::size_t g = static_cast<std::size_t>(3 * ((b.ys + j) * c.nx + b.xs + i));
-      local[g] = m.rho;
-      local[g + 1] = m.ux;
-      local[g + 2] = m.uy;
-    }
-  }
-  // Each cell is written by exactly one rank; the sum with zeros elsewhere is exact.
-  std::vector<double> global(local.size());
-  MPI_Allreduce(local.data(), global.data(), static_cast<int>(local.size()), MPI_DOUBLE, MPI_SUM, comm);
-  return global;
+  return test_support::gather_moments(fluid, c.nx, c.ny, comm);
 }
 
 void expect_bitwise_equal(const Case& c, int steps) {
@@ -74,9 +62,9 @@ lbm::SideSpec side(lbm::SideType t) {
 TEST(Lattice, PeriodicRunIsDecompositionInvariant) {
   Case c{23, 17, {}, {}};
   for (auto& s : c.sides) s = side(lbm::SideType::kPeriodic);
-  for (lbm::CollisionModel op : {lbm::CollisionModel{lbm::Bgk{1.0 / 0.7}},
-                                 lbm::CollisionModel{lbm::Trt::from_tau(0.6, 0.1875)},
-                                 lbm::CollisionModel{lbm::Mrt{1.64, 1.54, 1.9, 1.0 / 0.6}}}) {
+  for (lbm::CollisionModel op :
+       {lbm::CollisionModel{lbm::Bgk{1.0 / 0.7}}, lbm::CollisionModel{lbm::Trt::from_tau(0.6, 0.1875)},
+        lbm::CollisionModel{lbm::Mrt{1.64, 1.54, 1.9, 1.0 / 0.6}}}) {
     c.params.collision = op;
     expect_bitwise_equal(c, 40);
   }
@@ -113,8 +101,9 @@ TEST(Lattice, OpenBoundariesAreDecompositionInvariant) {
 
 TEST(Lattice, HaloSendsOnlyBoundaryPopulations) {
   parallel::Decomposition dec(MPI_COMM_WORLD, 40, 30, true, true);
-  lbm::Fluid fluid(dec, lbm::FluidParams{}, {side(lbm::SideType::kPeriodic), side(lbm::SideType::kPeriodic),
-                                             side(lbm::SideType::kPeriodic), side(lbm::SideType::kPeriodic)});
+  lbm::Fluid fluid(dec, lbm::FluidParams{},
+                   {side(lbm::SideType::kPeriodic), side(lbm::SideType::kPeriodic),
+                    side(lbm::SideType::kPeriodic), side(lbm::SideType::kPeriodic)});
   const auto& b = dec.box();
   // 3 populations per edge cell on each of 4 edges, 1 per corner.
   const std::size_t expected = sizeof(double) * static_cast<std::size_t>(3 * (2 * b.xm + 2 * b.ym) + 4);
