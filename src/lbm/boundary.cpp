@@ -196,7 +196,7 @@ std::int32_t BoundaryConditions::cell_type(std::int64_t i, std::int64_t j) const
   return cell_types_[static_cast<std::size_t>(j * xm_ + i)];
 }
 
-bool BoundaryConditions::reconstruct(const ZouHeNode& node, double* f) {
+bool reconstruct_zou_he(const ZouHeNode& node, double* f) {
   const Frame fr = frame(node.side);
   const int n = d2q9::direction(fr.nx, fr.ny), mn = d2q9::kOpposite[n];
   const int t = d2q9::direction(fr.tx, fr.ty), mt = d2q9::kOpposite[t];

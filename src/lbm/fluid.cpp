@@ -76,18 +76,10 @@ void Fluid::stream_collide() {
   const ConstPlanes src = as_const(populations_.current());
   const Planes& dst = populations_.next();
   const double fx = params_.force_x, fy = params_.force_y;
+  const std::vector<ZouHeNode>& nodes = boundaries_.zou_he_nodes();
   std::visit(
       [&](const auto& op) {
         using Op = std::decay_t<decltype(op)>;
-        auto node_pass = [&](auto forced_tag) {
-          constexpr bool kForced = decltype(forced_tag)::value;
-          for (const ZouHeNode& node : boundaries_.zou_he_nodes()) {
-            double f[d2q9::kQ];
-            pull(src, node.cell, g.stride, f);
-            if (!BoundaryConditions::reconstruct(node, f)) op.template collide<kForced>(f, fx, fy);
-            for (int k = 0; k < d2q9::kQ; ++k) dst[k][node.cell] = f[k];
-          }
-        };
         // Covered cells: the fluid collision of the bulk, blended with the solid collision.
         auto solid_pass = [&](auto forced_tag) {
           constexpr bool kForced = decltype(forced_tag)::value;
@@ -118,15 +110,14 @@ void Fluid::stream_collide() {
             for (int k = 0; k < d2q9::kQ; ++k) dst[k][cell.cell] = f[k];
           }
         };
-        // The bulk (with the solid field where there is one), then the nodes and the listed cells.
+        // The bulk (with the solid field where there is one) and the nodes, then the listed cells.
         auto passes = [&](auto forced_tag) {
           constexpr bool kForced = decltype(forced_tag)::value;
           if (solid_field_ != nullptr) {
-            stream_collide_rows_field<Op, kForced>(src, dst, g, 0, g.ym, op, fx, fy, *solid_field_);
+            stream_collide_rows_field<Op, kForced>(src, dst, g, 0, g.ym, op, fx, fy, *solid_field_, nodes);
           } else {
-            stream_collide_rows<Op, kForced>(src, dst, g, 0, g.ym, op, fx, fy);
+            stream_collide_rows<Op, kForced>(src, dst, g, 0, g.ym, op, fx, fy, nodes);
           }
-          node_pass(forced_tag);
           solid_pass(forced_tag);
         };
         if (forced_) {

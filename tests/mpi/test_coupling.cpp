@@ -165,8 +165,8 @@ TEST(Coupling, DenseFieldGivesWhatTheCellListGives) {
     for (const bool interior : {false, true}) {
       const Result a = run_moving(MPI_COMM_WORLD, 40, false, tolerance, interior);
       const Result b = run_moving(MPI_COMM_WORLD, 40, true, tolerance, interior);
-      // The same rule, with the equilibria made by opposite pairs and the TRT collision fused (and GCC's
-      // FMA contraction, C++'s default, differs between the paths): equal to round-off, not bitwise.
+      // The same rule, made by opposite pairs with the TRT collision fused and the blend folded into
+      // per-lane coefficients (solid_field.hpp): equal to round-off, not bitwise.
       ASSERT_EQ(a.fields.size(), b.fields.size());
       for (std::size_t q = 0; q < a.fields.size(); ++q)
         ASSERT_NEAR(a.fields[q], b.fields[q], 1e-13) << "tolerance " << tolerance << " interior " << interior;
@@ -184,9 +184,9 @@ TEST(Coupling, DenseFieldGivesWhatTheCellListGives) {
 TEST(Coupling, DenseFieldDoesNotDependOnTheDecomposition) {
   const Result parallel_run = run_moving(MPI_COMM_WORLD, 40, true, 0.0, false);
   const Result serial_run = run_moving(MPI_COMM_SELF, 40, true, 0.0, false);
-  // Every cell runs the same vector code wherever a subdomain starts, but GCC contracts a * b + c into FMAs
-  // differently in the fluid-only runs (Trt::collide) and in the fused collision of runs with a grain's
-  // edge, so a fluid cell beside a grain may round differently on another decomposition.
+  // A fluid cell beside a grain is collided by Trt::collide() in a fluid-only run and by the fused
+  // collision of psm_collide8() in a run with the grain's edge; the two round differently, and which run
+  // holds the cell depends on where the subdomain starts.
   ASSERT_EQ(parallel_run.fields.size(), serial_run.fields.size());
   for (std::size_t q = 0; q < serial_run.fields.size(); ++q)
     ASSERT_NEAR(parallel_run.fields[q], serial_run.fields[q], 1e-13);

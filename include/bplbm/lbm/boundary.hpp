@@ -5,8 +5,8 @@
 // Each step, after the halo exchange, fill() writes the ghost populations that stream into the domain
 // across a wall or outflow side (a precomputed list of copies; receiver-based, so corners are consistent:
 // a population crossing a wall side is bounced back at its receiving cell). The Zou–He nodes (the first
-// cell layer inside an open segment) are then re-streamed and re-collided by the solver after the bulk
-// kernel, with their unknown populations reconstructed from the prescribed density or velocity.
+// cell layer inside an open segment, zou_he.hpp) are updated by the bulk kernels as they reach them, with
+// their unknown populations reconstructed from the prescribed density or velocity.
 #pragma once
 
 #include <array>
@@ -15,11 +15,11 @@
 #include <vector>
 
 #include "bplbm/lbm/populations.hpp"
+#include "bplbm/lbm/zou_he.hpp"
 #include "bplbm/parallel/decomposition.hpp"
 
 namespace bplbm::lbm {
 
-enum class Side { kLeft = 0, kRight = 1, kBottom = 2, kTop = 3 };
 enum class SideType { kPeriodic, kWall, kPressure, kVelocity, kParabolic, kOutflow };
 
 const char* side_name(Side side);
@@ -39,16 +39,6 @@ struct SideSpec {
 
 using SideSpecs = std::array<SideSpec, 4>;
 
-/// A Zou–He node: an owned cell on an open segment with the density and velocity it must carry.
-struct ZouHeNode {
-  std::ptrdiff_t cell;  // plane offset
-  Side side;
-  bool given_density;  // pressure node (else velocity node)
-  bool equilibrium;    // pressure node set to f^eq(density, u_n n) instead of a Zou-He reconstruction
-  double density;      // for pressure nodes
-  double ux, uy;       // for velocity nodes (lattice)
-};
-
 class BoundaryConditions {
  public:
   /// Builds the ghost-fill list and Zou–He nodes for this rank's box. Throws core::InputError for
@@ -59,6 +49,7 @@ class BoundaryConditions {
 
   /// Writes the ghost populations streaming in across walls and outflow sides into `planes`.
   void fill(const Planes& planes) const;
+  /// The Zou-He nodes of this rank, in cell order (the kernels take them in their pass over the rows).
   const std::vector<ZouHeNode>& zou_he_nodes() const { return nodes_; }
   /// Scales the prescribed velocity of every velocity and parabolic node to `scale` times its input value
   /// (a start-up ramp). Not collective; cheap (the nodes of this rank only).
@@ -69,10 +60,8 @@ class BoundaryConditions {
   /// node, 4 outflow (for output).
   std::int32_t cell_type(std::int64_t i, std::int64_t j) const;
 
-  /// Reconstructs the unknown populations of a Zou–He node in f (pre-collision) in place. An equilibrium
-  /// node: f becomes the equilibrium of its density and the Zou-He normal velocity (returns true: the caller
-  /// does not collide it).
-  static bool reconstruct(const ZouHeNode& node, double* f);
+  /// reconstruct_zou_he().
+  static bool reconstruct(const ZouHeNode& node, double* f) { return reconstruct_zou_he(node, f); }
 
  private:
   struct Copy {

@@ -158,12 +158,24 @@ template <class V>
 /// get the fluid collision, partially saturated lanes (0 < w <= 1, not inner) the rule of
 /// partially_saturated_collide() for one slot, inner lanes that of interior_collide(). (usx, usy) is each
 /// lane's solid velocity; (gx, gy) returns each lane's momentum to its solid (zero in fluid lanes).
+///
+/// The rule, Omega^S_k = f_-k - f_k + f_k^eq(rho, U_s) - f_-k^eq(rho, u) blended as (1 - B) Omega^F + B
+/// Omega^S, is made by opposite pairs (k, o = -k) on their symmetric and antisymmetric parts. For TRT the
+/// fluid collision is fused in and the blend is folded into per-lane coefficients (a = (1 - B) omega+,
+/// b = (1 - B) omega-):
+///   p = (a - B) f^eq+(u) + B f^eq+(U_s) - a f+,  m = (b + B) f^eq-(u) + B f^eq-(U_s) - (b/2 + B) (f_k -
+///   f_o), f_k += p + m,  f_o += p - m,
+/// about half the operations of making the fluid and the solid updates apart and blending them. Inner
+/// lanes take a = B = 1, b = -1, which gives f^eq(rho, U_s). Other models collide apart and are blended
+/// after. Either way a lane equals the list path (and a fluid lane Trt::collide()) to round-off only.
+/// The momentum to the solids, -B sum_k Omega^S_k e_k, is summed in closed form: the antisymmetric parts
+/// of the equilibria sum to rho (U_s + u) / 2 and those of the populations to j, so it is
+/// B (2 j - rho (U_s + u)); inner lanes take j - rho U_s.
 template <class V, class M, class Op, bool kForced>
 [[gnu::always_inline]] inline void psm_collide8(V* f, const Op& op, double fx, double fy, const V& drho,
                                                 const V& rho, const V& jx, const V& jy, const V& usx,
                                                 const V& usy, const V& w, const M& is_inner, V& gx, V& gy) {
   using namespace d2q9;
-  const V pre[kQ] = {f[0], f[1], f[2], f[3], f[4], f[5], f[6], f[7], f[8]};
   const V inv_rho = 1.0 / rho;
   V ux = jx * inv_rho;
   V uy = jy * inv_rho;
@@ -171,71 +183,69 @@ template <class V, class M, class Op, bool kForced>
     ux += 0.5 * fx * inv_rho;
     uy += 0.5 * fy * inv_rho;
   }
-  constexpr bool kFused = std::is_same_v<Op, Trt>;
-  if constexpr (!kFused) {
+  const V usq_s = 1.5 * (usx * usx + usy * usy), usq_f = 1.5 * (ux * ux + uy * uy);
+  const V uf = ux * fx + uy * fy;
+  if constexpr (std::is_same_v<Op, Trt>) {
+    const V one = V{} + 1.0;
+    const V ws = is_inner ? one : w;  // B, and 1 in inner lanes
+    const V a = is_inner ? one : (1.0 - w) * op.omega_plus;
+    const V b = is_inner ? -one : (1.0 - w) * op.omega_minus;
+    const V ad = a * drho, ram = rho * (a - ws), rw = rho * ws, ha = 0.5 * a;
+    const V r3 = 3.0 * rho;
+    const V r3bw = r3 * (b + ws), r3w = r3 * ws, md = 0.5 * b + ws;
+    V fluid_share{};  // (1 - B): the share of the fluid collision's forcing
+    if constexpr (kForced) fluid_share = one - ws;
+    f[0] += kW0 * (ad - (ram * usq_f + rw * usq_s)) - a * f[0];
+    if constexpr (kForced) f[0] += fluid_share * ((1.0 - 0.5 * op.omega_plus) * kW0 * (-3.0 * uf));
+    auto pair = [&](int k, int o, double wk, const V& eu_s, const V& eu_f, double ef) {
+      const V fs = f[k] + f[o], dk = f[k] - f[o];
+      const V t_f = 4.5 * eu_f * eu_f - usq_f, t_s = 4.5 * eu_s * eu_s - usq_s;
+      V p = wk * (ad + ram * t_f + rw * t_s) - ha * fs;
+      V m = wk * (r3bw * eu_f + r3w * eu_s) - md * dk;
+      if constexpr (kForced) {
+        p += fluid_share * ((1.0 - 0.5 * op.omega_plus) * wk * (9.0 * eu_f * ef - 3.0 * uf));
+        m += fluid_share * ((1.0 - 0.5 * op.omega_minus) * wk * 3.0 * ef);
+      }
+      f[k] += p + m;
+      f[o] += p - m;
+    };
+    pair(1, 3, kW1, usx, ux, fx);
+    pair(2, 4, kW1, usy, uy, fy);
+    pair(5, 7, kW2, usx + usy, ux + uy, fx + fy);
+    pair(6, 8, kW2, usy - usx, uy - ux, fy - fx);
+  } else {
+    const V pre[kQ] = {f[0], f[1], f[2], f[3], f[4], f[5], f[6], f[7], f[8]};
     bool all_solid = true;
     for (int l = 0; l < static_cast<int>(sizeof(V) / sizeof(double)); ++l)
       all_solid = all_solid && w[l] == 1.0;
     if (!all_solid) op.template collide<kForced>(f, fx, fy);  // f: the fluid collision
-  }
-  // Omega^S_k = f_-k - f_k + f_k^eq(rho, U_s) - f_-k^eq(rho, u), by opposite pairs (the equilibria made
-  // on the fly, which keeps the kernel within the vector registers). On a pair (k, o = -k) its symmetric
-  // part is S = eq_s^+ - eq_f^+ and its antisymmetric part A = eq_s^- + eq_f^- - (f_k - f_o); the blend
-  // (1 - B) fluid + B Omega^S is made on the parts too.
-  const V usq_s = 1.5 * (usx * usx + usy * usy), usq_f = 1.5 * (ux * ux + uy * uy);
-  const V uf = ux * fx + uy * fy;
-  {
-    const V eq_s0 = kW0 * (drho - rho * usq_s), eq_f0 = kW0 * (drho - rho * usq_f);
-    V fluid_delta;
-    if constexpr (kFused) {
-      fluid_delta = op.omega_plus * (eq_f0 - pre[0]);
-      if constexpr (kForced) fluid_delta += (1.0 - 0.5 * op.omega_plus) * kW0 * (-3.0 * uf);
-    } else {
-      fluid_delta = f[0] - pre[0];
+    {
+      const V eq_s0 = kW0 * (drho - rho * usq_s), eq_f0 = kW0 * (drho - rho * usq_f);
+      const V fluid_delta = f[0] - pre[0];
+      const V out = pre[0] + (fluid_delta + w * ((eq_s0 - eq_f0) - fluid_delta));
+      f[0] = is_inner ? eq_s0 : out;
     }
-    const V out = pre[0] + (fluid_delta + w * ((eq_s0 - eq_f0) - fluid_delta));
-    f[0] = is_inner ? eq_s0 : out;
+    // On a pair its symmetric part is S = eq_s^+ - eq_f^+, its antisymmetric part A = eq_s^- + eq_f^- -
+    // (f_k - f_o); the blend is made on the parts.
+    auto pair = [&](int k, int o, double wk, const V& eu_s, const V& eu_f) {
+      const V eq_plus = wk * (drho + rho * (4.5 * eu_f * eu_f - usq_f));
+      const V eq_minus = wk * rho * 3.0 * eu_f;
+      const V eqs_plus = wk * (drho + rho * (4.5 * eu_s * eu_s - usq_s));
+      const V eqs_minus = wk * rho * 3.0 * eu_s;
+      const V sym = eqs_plus - eq_plus, anti = (eqs_minus + eq_minus) - (pre[k] - pre[o]);
+      const V d_plus = 0.5 * ((f[k] - pre[k]) + (f[o] - pre[o]));
+      const V d_minus = 0.5 * ((f[k] - pre[k]) - (f[o] - pre[o]));
+      const V p = d_plus + w * (sym - d_plus), m = d_minus + w * (anti - d_minus);
+      f[k] = is_inner ? eqs_plus + eqs_minus : pre[k] + (p + m);
+      f[o] = is_inner ? eqs_plus - eqs_minus : pre[o] + (p - m);
+    };
+    pair(1, 3, kW1, usx, ux);
+    pair(2, 4, kW1, usy, uy);
+    pair(5, 7, kW2, usx + usy, ux + uy);
+    pair(6, 8, kW2, usy - usx, uy - ux);
   }
-  V mx{}, my{};
-  auto pair = [&](int k, int o, double wk, const V& eu_s, const V& eu_f, double ex, double ey) {
-    // The fluid equilibria as Trt::collide() makes them (so that fluid lanes match it bit for bit).
-    const V eq_plus = wk * (drho + rho * (4.5 * eu_f * eu_f - usq_f));
-    const V eq_minus = wk * rho * 3.0 * eu_f;
-    const V eqs_plus = wk * (drho + rho * (4.5 * eu_s * eu_s - usq_s));
-    const V eqs_minus = wk * rho * 3.0 * eu_s;
-    const V sym = eqs_plus - eq_plus, anti = (eqs_minus + eq_minus) - (pre[k] - pre[o]);
-    V d_plus, d_minus;
-    if constexpr (kFused) {
-      // TRT on the pair: symmetric and antisymmetric parts relaxed apart (collision.hpp).
-      const V f_plus = 0.5 * (pre[k] + pre[o]), f_minus = 0.5 * (pre[k] - pre[o]);
-      d_plus = op.omega_plus * (eq_plus - f_plus);
-      d_minus = op.omega_minus * (eq_minus - f_minus);
-      if constexpr (kForced) {
-        const double ef = ex * fx + ey * fy;
-        d_plus += (1.0 - 0.5 * op.omega_plus) * wk * (9.0 * eu_f * ef - 3.0 * uf);
-        d_minus += (1.0 - 0.5 * op.omega_minus) * wk * 3.0 * ef;
-      }
-    } else {
-      d_plus = 0.5 * ((f[k] - pre[k]) + (f[o] - pre[o]));
-      d_minus = 0.5 * ((f[k] - pre[k]) - (f[o] - pre[o]));
-    }
-    const V p = d_plus + w * (sym - d_plus), m = d_minus + w * (anti - d_minus);
-    f[k] = is_inner ? eqs_plus + eqs_minus : pre[k] + (p + m);
-    f[o] = is_inner ? eqs_plus - eqs_minus : pre[o] + (p - m);
-    // Omega_k - Omega_o = 2 A (e_-k = -e_k).
-    if (ex != 0.0) mx += ex * anti;
-    if (ey != 0.0) my += ey * anti;
-  };
-  pair(1, 3, kW1, usx, ux, 1.0, 0.0);
-  pair(2, 4, kW1, usy, uy, 0.0, 1.0);
-  pair(5, 7, kW2, usx + usy, ux + uy, 1.0, 1.0);
-  pair(6, 8, kW2, usy - usx, uy - ux, -1.0, 1.0);
-  mx *= 2.0;
-  my *= 2.0;
-  // Momentum to the solids: -B sum_k Omega_k e_k in partially saturated lanes (w = 0 in fluid lanes),
-  // j - rho U_s in interior lanes.
-  gx = is_inner ? jx - rho * usx : -w * mx;
-  gy = is_inner ? jy - rho * usy : -w * my;
+  gx = is_inner ? jx - rho * usx : w * (2.0 * jx - rho * (usx + ux));
+  gy = is_inner ? jy - rho * usy : w * (2.0 * jy - rho * (usy + uy));
 }
 
 /// Lane l's bit, one per lane: {1, 2, 4, ..., 128}.
@@ -268,88 +278,74 @@ template <class V, class M, class Op, bool kForced>
   run.add(field, id, gx, gy, (x - field.x[s]) * gy - (y - field.y[s]) * gx);
 }
 
+/// Eight cell codes as one GCC vector.
+using Codes8 = std::int32_t __attribute__((vector_size(32)));
+
 /// Collides eight cells in lanes of `f` (pre-collision in, post-collision out) with the field: lanes of
 /// no solid (and listed lanes) get the fluid collision, partially saturated lanes the rule of
 /// partially_saturated_collide() for one slot, interior lanes that of interior_collide(). `c` is the plane
 /// offset of lane 0, (i0, j) its local cell; lanes >= `lanes` are padding (their code is taken as none).
-/// Each lane's populations depend on its own cell only (never on which cells share the vector), so they do
-/// not depend on the decomposition; the momentum sums do, to round-off. For TRT the fluid collision is
-/// fused into the pass over the directions (it shares the fluid equilibria); other models collide apart.
+/// A lane's populations depend on its own cell and on the path its run takes (a fluid run's
+/// Trt::collide() or a solid run's psm_collide8() round differently), so where another decomposition cuts
+/// the rows elsewhere they agree to round-off (tests/mpi/test_coupling.cpp); so do the momentum sums.
+/// The lanes' solids are taken in vectors (no branch per lane): each lane's solid velocity from its solid's
+/// motion, gathered, and the momentum given solid by solid, one masked sum each.
 template <class V, class M, class Op, bool kForced>
 [[gnu::always_inline]] inline void field_collide8(V* f, const Op& op, double fx, double fy, SolidField& field,
                                                   MomentumRun<V>& run, std::ptrdiff_t c, std::int64_t i0,
                                                   std::int64_t j, int lanes) {
-  using namespace d2q9;
-  std::int32_t code[8];
+  Codes8 code32;
+  V w;
   if (lanes == 8) {
-    __builtin_memcpy(code, &field.code[static_cast<std::size_t>(c)], sizeof(code));
+    __builtin_memcpy(&code32, &field.code[static_cast<std::size_t>(c)], sizeof(code32));
+    __builtin_memcpy(&w, &field.weight[static_cast<std::size_t>(c)], sizeof(V));
   } else {
-    for (int l = 0; l < 8; ++l)
-      code[l] = l < lanes ? field.code[static_cast<std::size_t>(c + l)] : SolidField::kNone;
+    for (int l = 0; l < 8; ++l) {
+      code32[l] = l < lanes ? field.code[static_cast<std::size_t>(c + l)] : SolidField::kNone;
+      w[l] = l < lanes ? field.weight[static_cast<std::size_t>(c + l)] : 0.0;
+    }
   }
-  unsigned solid_bits = 0, inner_bits = 0;
-  for (int l = 0; l < 8; ++l) {
-    solid_bits |= static_cast<unsigned>(static_cast<std::uint32_t>(code[l] + 2) > 1u) << l;
-    inner_bits |= static_cast<unsigned>(code[l] <= -3) << l;
-  }
+  const M code = __builtin_convertvector(code32, M);
+  // The solid of each lane (-1: none or listed); w is 0 in fluid and listed lanes and 1 in interior
+  // lanes (the field stores it so); interior lanes take eq_s.
+  const M is_inner = code <= -3;
+  const M id = code >= 0 ? code : (is_inner ? -3 - code : M{} - 1);
+  const M is_solid = id >= 0;
+  unsigned solid_bits = 0;
+  for (int l = 0; l < 8; ++l) solid_bits |= static_cast<unsigned>(is_solid[l] != 0) << l;
   if (solid_bits == 0) {
     op.template collide<kForced>(f, fx, fy);
     return;
   }
-  // The solid of each lane (-1: none), and whether all solid lanes belong to one solid.
-  std::int32_t id[8];
-  std::int32_t lo = 0x7fffffff, hi = -1;
+  // Each lane's solid's centre and motion (lanes of no solid read solid 0's, unused).
+  const M at = is_solid ? id : M{};
+  V sx, sy, sux, suy, som;
   for (int l = 0; l < 8; ++l) {
-    id[l] = code[l] >= 0 ? code[l] : (code[l] <= -3 ? SolidField::interior_id(code[l]) : -1);
-    const bool s = (solid_bits >> l) & 1u;
-    lo = s && id[l] < lo ? id[l] : lo;
-    hi = s && id[l] > hi ? id[l] : hi;
+    const std::size_t s = static_cast<std::size_t>(at[l]);
+    sx[l] = field.x[s];
+    sy[l] = field.y[s];
+    sux[l] = field.ux[s];
+    suy[l] = field.uy[s];
+    som[l] = field.omega[s];
   }
-  const bool single = lo == hi;
   const double y = static_cast<double>(field.ys + j) + 0.5;
   const V x = detail::lane_centres<V>(field, i0);
-  // Solid velocity at each lane's cell centre: U + omega x (x - x_c).
-  V usx, usy;
-  if (single) {
-    detail::rigid_velocity(field, static_cast<std::size_t>(lo), x, y, usx, usy);
-  } else {
-    for (int l = 0; l < 8; ++l) {
-      const std::size_t s = static_cast<std::size_t>(id[l] < 0 ? lo : id[l]);
-      usx[l] = field.ux[s] - field.omega[s] * (y - field.y[s]);
-      usy[l] = field.uy[s] + field.omega[s] * (x[l] - field.x[s]);
-    }
-  }
+  // Solid velocity at each lane's cell centre: U + omega x (x - x_c), as rigid_velocity() makes it.
+  const V usx = sux - som * (y - sy), usy = suy + som * (x - sx);
   V drho, jx, jy;
   detail::density_momentum(f, drho, jx, jy);
   const V rho = 1.0 + drho;
-  // Gives each lane's momentum (gx, gy) to its solid (zero in fluid lanes).
-  auto give = [&](const V& gx, const V& gy) {
-    if (single) {
-      const std::size_t s = static_cast<std::size_t>(lo);
-      run.add(field, lo, gx, gy, (x - field.x[s]) * gy - (y - field.y[s]) * gx);
-      return;
-    }
-    for (int l = 0; l < 8; ++l) {
-      if (id[l] < 0) continue;
-      const std::size_t s = static_cast<std::size_t>(id[l]);
-      double* out = &field.momentum[3 * s];
-      out[0] += gx[l];
-      out[1] += gy[l];
-      out[2] += (x[l] - field.x[s]) * gy[l] - (y - field.y[s]) * gx[l];
-    }
-  };
-  V w;
-  if (lanes == 8) {
-    __builtin_memcpy(&w, &field.weight[static_cast<std::size_t>(c)], sizeof(V));
-  } else {
-    for (int l = 0; l < 8; ++l) w[l] = l < lanes ? field.weight[static_cast<std::size_t>(c + l)] : 0.0;
-  }
-  // w is 0 in fluid and listed lanes and 1 in interior lanes (the field stores it so); interior lanes
-  // take eq_s.
-  const M is_inner = (lane_bits<M>() & static_cast<std::int64_t>(inner_bits)) != 0;
   V gx, gy;
   psm_collide8<V, M, Op, kForced>(f, op, fx, fy, drho, rho, jx, jy, usx, usy, w, is_inner, gx, gy);
-  give(gx, gy);
+  const V gt = (x - sx) * gy - (y - sy) * gx;
+  // Each solid of the vector takes the sum of its lanes.
+  while (solid_bits != 0) {
+    const int l = __builtin_ctz(solid_bits);
+    const std::int64_t s = id[l];
+    const M mine = is_solid & (id == s);
+    for (int k = 0; k < 8; ++k) solid_bits &= ~(static_cast<unsigned>(mine[k] != 0) << k);
+    run.add(field, static_cast<std::int32_t>(s), mine ? gx : V{}, mine ? gy : V{}, mine ? gt : V{});
+  }
 }
 
 }  // namespace bplbm::lbm

@@ -8,6 +8,7 @@
 
 #include <array>
 #include <cstdint>
+#include <vector>
 #if defined(__AVX512F__)
 #include <immintrin.h>
 #endif
@@ -15,6 +16,7 @@
 #include "bplbm/lbm/d2q9.hpp"
 #include "bplbm/lbm/populations.hpp"
 #include "bplbm/lbm/solid_field.hpp"
+#include "bplbm/lbm/zou_he.hpp"
 
 namespace bplbm::lbm {
 
@@ -67,11 +69,53 @@ inline void stream8(double* p, const Vec8& v) {
   }
 }
 
-/// Streams and collides rows j0 <= j < j1 of the owned box: dst(x) = collide(src(x - e_k)).
+/// A Zou-He node's own update, from `src` into f: its pulled populations, reconstruct_zou_he(),
+/// then the collision unless that set them. Not inlined: one compiled copy for every kernel that calls it,
+/// so that a node's result does not depend on which path of which kernel reached it (the compiler may
+/// contract a * b + c differently in different inlined copies).
+template <class Op, bool kForced>
+[[gnu::noinline]] void node_update(const ZouHeNode& node, const ConstPlanes& src, std::ptrdiff_t stride,
+                                   const Op& op, double fx, double fy, double* f) {
+  pull(src, node.cell, stride, f);
+  if (!reconstruct_zou_he(node, f)) op.template collide<kForced>(f, fx, fy);
+}
+
+/// The open-boundary nodes of the owned box (BoundaryConditions::zou_he_nodes(), in cell order), taken by
+/// the kernels as they reach them: a node's lane is set to node_update() before the vector is stored,
+/// while its populations are still in the cache. A separate pass over the nodes after the bulk found every
+/// node's lines evicted (18 cache misses per node, ~5 % of a coupled wellbore step).
+struct NodeCursor {
+  const ZouHeNode* next = nullptr;
+  const ZouHeNode* end = nullptr;
+  /// The first node at or after plane offset c.
+  NodeCursor(const std::vector<ZouHeNode>& nodes, std::ptrdiff_t c)
+      : next(nodes.data()), end(nodes.data() + nodes.size()) {
+    while (next != end && next->cell < c) ++next;
+  }
+  /// Whether one of cells c..c+lanes-1 is a node.
+  bool at(std::ptrdiff_t c, int lanes) const { return next != end && next->cell < c + lanes; }
+  /// Sets the lanes of `f` (cells c..c+lanes-1, collided) that are nodes to their node_update(). The
+  /// caller tests at() first (a call in the common path would change how the compiler rounds it).
+  template <class Op, bool kForced, class V>
+  void set(const ConstPlanes& src, std::ptrdiff_t c, int lanes, std::ptrdiff_t stride, const Op& op,
+           double fx, double fy, V* f) {
+    for (; at(c, lanes); ++next) {
+      double g[d2q9::kQ];
+      node_update<Op, kForced>(*next, src, stride, op, fx, fy, g);
+      const std::ptrdiff_t l = next->cell - c;
+      for (int k = 0; k < d2q9::kQ; ++k) f[k][l] = g[k];
+    }
+  }
+};
+
+/// Streams and collides rows j0 <= j < j1 of the owned box: dst(x) = collide(src(x - e_k)), the nodes
+/// updated as NodeCursor::set() does.
 template <class Op, bool kForced>
 void stream_collide_rows(const ConstPlanes& src, const Planes& dst, const LocalGrid& g, std::int64_t j0,
-                         std::int64_t j1, const Op& op, double fx, double fy) {
+                         std::int64_t j1, const Op& op, double fx, double fy,
+                         const std::vector<ZouHeNode>& nodes) {
   const auto offset = pull_offsets(g.stride);
+  NodeCursor node(nodes, g.index(0, j0));
   for (std::int64_t j = j0; j < j1; ++j) {
     const std::ptrdiff_t row = g.index(0, j), end = row + g.xm;
     std::ptrdiff_t c = row;
@@ -79,12 +123,14 @@ void stream_collide_rows(const ConstPlanes& src, const Planes& dst, const LocalG
       Vec8 f[9];
       pull8(src, c, offset, f);
       op.template collide<kForced>(f, fx, fy);
+      if (node.at(c, kLanes)) node.set<Op, kForced>(src, c, kLanes, g.stride, op, fx, fy, f);
       for (int k = 0; k < 9; ++k) stream8(dst[k] + c, f[k]);
     }
     for (; c < end; ++c) {
       double f[9];
       for (int k = 0; k < 9; ++k) f[k] = src[k][c + offset[k]];
       op.template collide<kForced>(f, fx, fy);
+      if (node.at(c, 1)) node_update<Op, kForced>(*node.next++, src, g.stride, op, fx, fy, f);
       for (int k = 0; k < 9; ++k) dst[k][c] = f[k];
     }
   }
@@ -95,37 +141,53 @@ void stream_collide_rows(const ConstPlanes& src, const Planes& dst, const LocalG
 
 using Mask8 = std::int64_t __attribute__((vector_size(64)));
 
-/// stream_collide_rows() with a solid field: every cell collides by field_collide8() (the row's last
-/// cells, fewer than eight, padded into one vector, so every cell runs the same arithmetic wherever a
-/// subdomain cuts the rows).
+/// stream_collide_rows() with a solid field, run by run of eight cells (SolidField::runs): a stretch of
+/// fluid runs as stream_collide_rows() does, one solid's edge by one_solid_collide8(), its deep interior
+/// by interior_collide8(), runs of several solids by field_collide8(); the row's last cells, fewer than
+/// eight, padded into one vector of field_collide8(). The nodes as NodeCursor::set() does.
 template <class Op, bool kForced>
 void stream_collide_rows_field(const ConstPlanes& src, const Planes& dst, const LocalGrid& g, std::int64_t j0,
-                               std::int64_t j1, const Op& op, double fx, double fy, SolidField& field) {
+                               std::int64_t j1, const Op& op, double fx, double fy, SolidField& field,
+                               const std::vector<ZouHeNode>& nodes) {
   const auto offset = pull_offsets(g.stride);
+  NodeCursor node(nodes, g.index(0, j0));
   for (std::int64_t j = j0; j < j1; ++j) {
     const std::ptrdiff_t row = g.index(0, j), end = row + g.xm;
     MomentumRun<Vec8> run;
-    std::ptrdiff_t c = row;
     const std::int32_t* runs = field.runs.data() + j * field.runs_per_row;
-    for (; c + kLanes <= end; c += kLanes) {
-      const std::int32_t run_class = runs[(c - row) / kLanes];
+    const std::ptrdiff_t full = g.xm / kLanes;
+    for (std::ptrdiff_t r = 0; r < full;) {
+      if (runs[r] == SolidField::kFluidRun) {  // a stretch of fluid runs, as stream_collide_rows()
+        do {
+          const std::ptrdiff_t c = row + r * kLanes;
+          Vec8 f[9];
+          pull8(src, c, offset, f);
+          op.template collide<kForced>(f, fx, fy);
+          if (node.at(c, kLanes)) node.set<Op, kForced>(src, c, kLanes, g.stride, op, fx, fy, f);
+          for (int k = 0; k < 9; ++k) stream8(dst[k] + c, f[k]);
+        } while (++r < full && runs[r] == SolidField::kFluidRun);
+        continue;
+      }
+      const std::int32_t run_class = runs[r];
+      const std::ptrdiff_t c = row + r * kLanes;
       if (run_class == SolidField::kMixedRun)
         __builtin_prefetch(field.code.data() + c + kPrefetchCells, 0, 0);
       if (run_class >= 0 || run_class == SolidField::kMixedRun)
         __builtin_prefetch(field.weight.data() + c + kPrefetchCells, 0, 0);
       Vec8 f[9];
       pull8(src, c, offset, f);
-      if (run_class == SolidField::kFluidRun) {  // as stream_collide_rows()
-        op.template collide<kForced>(f, fx, fy);
-      } else if (run_class >= 0) {  // one solid's edge
+      if (run_class >= 0) {  // one solid's edge
         one_solid_collide8<Vec8, Mask8, Op, kForced>(f, op, fx, fy, field, run, c, c - row, j, run_class);
       } else if (run_class == SolidField::kMixedRun) {
         field_collide8<Vec8, Mask8, Op, kForced>(f, op, fx, fy, field, run, c, c - row, j, kLanes);
       } else {  // one solid's deep interior
         interior_collide8(f, field, run, SolidField::interior_id(run_class), c - row, j);
       }
+      if (node.at(c, kLanes)) node.set<Op, kForced>(src, c, kLanes, g.stride, op, fx, fy, f);
       for (int k = 0; k < 9; ++k) stream8(dst[k] + c, f[k]);
+      ++r;
     }
+    const std::ptrdiff_t c = row + full * kLanes;
     if (c < end) {
       const int n = static_cast<int>(end - c);
       Vec8 f[9];
@@ -134,6 +196,7 @@ void stream_collide_rows_field(const ConstPlanes& src, const Planes& dst, const 
         for (int l = 0; l < n; ++l) f[k][l] = src[k][c + l + offset[k]];
       }
       field_collide8<Vec8, Mask8, Op, kForced>(f, op, fx, fy, field, run, c, c - row, j, n);
+      if (node.at(c, n)) node.set<Op, kForced>(src, c, n, g.stride, op, fx, fy, f);
       for (int k = 0; k < 9; ++k)
         for (int l = 0; l < n; ++l) dst[k][c + l] = f[k][l];
     }
