@@ -1,5 +1,6 @@
 #include "bplbm/lbm/boundary.hpp"
 
+#include <algorithm>
 #include <stdexcept>
 
 #include "bplbm/core/error.hpp"
@@ -174,6 +175,10 @@ BoundaryConditions::BoundaryConditions(const parallel::Decomposition& dec, const
       cell_types_[static_cast<std::size_t>(j * g.xm + i)] = type;
     }
   }
+  // The kernels take the nodes in one pass over the rows (NodeCursor): they must be in cell order.
+  if (!std::is_sorted(nodes_.begin(), nodes_.end(),
+                      [](const ZouHeNode& a, const ZouHeNode& b) { return a.cell < b.cell; }))
+    throw std::logic_error("boundary: the Zou-He nodes are not in cell order");
 }
 
 void BoundaryConditions::set_velocity_scale(double scale) {
