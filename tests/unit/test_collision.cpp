@@ -100,11 +100,11 @@ TEST(ZouHe, EquilibriumPressureNodeIsTheEquilibriumOfItsDensityAndNormalVelocity
   for (Side side : {Side::kLeft, Side::kRight, Side::kBottom, Side::kTop}) {
     auto f = random_state(gen, 1.0, 0.02, 0.01), z = f;
     ZouHeNode zh{0, side, true, false, 0.997, 0.0, 0.0};
-    BoundaryConditions::reconstruct(zh, z.data());  // the Zou-He velocity of the same known populations
+    reconstruct_zou_he(zh, z.data());  // the Zou-He velocity of the same known populations
     double rho_z, jx_z, jy_z;
     moments(z, rho_z, jx_z, jy_z);
     ZouHeNode eq{0, side, true, true, 0.997, 0.0, 0.0};
-    EXPECT_TRUE(BoundaryConditions::reconstruct(eq, f.data()));
+    EXPECT_TRUE(reconstruct_zou_he(eq, f.data()));
     double rho, jx, jy;
     moments(f, rho, jx, jy);
     EXPECT_NEAR(rho, 0.997, 1e-15) << side_name(side);
@@ -120,7 +120,7 @@ TEST(ZouHe, PressureNodeTakesItsDensityAndVelocityNodeItsVelocity) {
   for (Side side : {Side::kLeft, Side::kRight, Side::kBottom, Side::kTop}) {
     auto f = random_state(gen, 1.0, 0.02, 0.01);
     ZouHeNode p{0, side, true, false, 1.004, 0.0, 0.0};
-    BoundaryConditions::reconstruct(p, f.data());
+    reconstruct_zou_he(p, f.data());
     double rho, jx, jy;
     moments(f, rho, jx, jy);
     EXPECT_NEAR(rho, 1.004, 1e-15) << side_name(side);
@@ -130,7 +130,7 @@ TEST(ZouHe, PressureNodeTakesItsDensityAndVelocityNodeItsVelocity) {
 
     auto g = random_state(gen, 1.0, 0.02, 0.01);
     ZouHeNode v{0, side, false, false, 0.0, 0.03, -0.01};
-    BoundaryConditions::reconstruct(v, g.data());
+    reconstruct_zou_he(v, g.data());
     moments(g, rho, jx, jy);
     EXPECT_NEAR(jx / rho, 0.03, 1e-15) << side_name(side);
     EXPECT_NEAR(jy / rho, -0.01, 1e-15) << side_name(side);

@@ -60,9 +60,6 @@ class BoundaryConditions {
   /// node, 4 outflow (for output).
   std::int32_t cell_type(std::int64_t i, std::int64_t j) const;
 
-  /// reconstruct_zou_he().
-  static bool reconstruct(const ZouHeNode& node, double* f) { return reconstruct_zou_he(node, f); }
-
  private:
   struct Copy {
     int to_pop;

@@ -101,6 +101,28 @@ template <class V>
   return (static_cast<double>(field.xs + i0) + 0.5) + V{0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0};
 }
 
+/// What the kernels of a run of one solid need of its eight cells (from local column i0 of local row j):
+/// the cell centres, the solid velocity at each, and the streamed-in density and momentum.
+template <class V>
+struct OneSolidLanes {
+  std::size_t s;
+  double y;
+  V x, usx, usy, drho, jx, jy, rho;
+  [[gnu::always_inline]] OneSolidLanes(const SolidField& field, std::int32_t id, std::int64_t i0,
+                                       std::int64_t j, const V* f)
+      : s(static_cast<std::size_t>(id)),
+        y(static_cast<double>(field.ys + j) + 0.5),
+        x(lane_centres<V>(field, i0)) {
+    rigid_velocity(field, s, x, y, usx, usy);
+    density_momentum(f, drho, jx, jy);
+    rho = 1.0 + drho;
+  }
+  /// The torque about the solid's centre of the lanes' momentum (gx, gy).
+  [[gnu::always_inline]] V torque(const SolidField& field, const V& gx, const V& gy) const {
+    return (x - field.x[s]) * gy - (y - field.y[s]) * gx;
+  }
+};
+
 }  // namespace detail
 
 /// The momentum of consecutive vectors of one solid, summed lane-wise before it is added to the solid's
@@ -141,17 +163,10 @@ struct MomentumRun {
 template <class V>
 [[gnu::always_inline]] inline void interior_collide8(V* f, SolidField& field, MomentumRun<V>& run,
                                                      std::int32_t id, std::int64_t i0, std::int64_t j) {
-  const std::size_t s = static_cast<std::size_t>(id);
-  const double y = static_cast<double>(field.ys + j) + 0.5;
-  const V x = detail::lane_centres<V>(field, i0);
-  V usx, usy;
-  detail::rigid_velocity(field, s, x, y, usx, usy);
-  V drho, jx, jy;
-  detail::density_momentum(f, drho, jx, jy);
-  const V rho = 1.0 + drho;
-  detail::equilibria_t(rho, usx, usy, f);
-  const V gx = jx - rho * usx, gy = jy - rho * usy;
-  run.add(field, id, gx, gy, (x - field.x[s]) * gy - (y - field.y[s]) * gx);
+  const detail::OneSolidLanes<V> c(field, id, i0, j, f);
+  detail::equilibria_t(c.rho, c.usx, c.usy, f);
+  const V gx = c.jx - c.rho * c.usx, gy = c.jy - c.rho * c.usy;
+  run.add(field, id, gx, gy, c.torque(field, gx, gy));
 }
 
 /// The collision of eight cells of which the solid lanes belong to one solid or several: lanes with w = 0
@@ -262,20 +277,14 @@ template <class V, class M, class Op, bool kForced>
                                                       std::ptrdiff_t c, std::int64_t i0, std::int64_t j,
                                                       std::int32_t run_class) {
   const std::int32_t id = SolidField::run_solid(run_class);
-  const std::size_t s = static_cast<std::size_t>(id);
   const M is_inner = (lane_bits<M>() & static_cast<std::int64_t>(SolidField::run_inner(run_class))) != 0;
-  const double y = static_cast<double>(field.ys + j) + 0.5;
-  const V x = detail::lane_centres<V>(field, i0);
-  V usx, usy;
-  detail::rigid_velocity(field, s, x, y, usx, usy);
-  V drho, jx, jy;
-  detail::density_momentum(f, drho, jx, jy);
-  const V rho = 1.0 + drho;
+  const detail::OneSolidLanes<V> l(field, id, i0, j, f);
   V w;
   __builtin_memcpy(&w, &field.weight[static_cast<std::size_t>(c)], sizeof(V));
   V gx, gy;
-  psm_collide8<V, M, Op, kForced>(f, op, fx, fy, drho, rho, jx, jy, usx, usy, w, is_inner, gx, gy);
-  run.add(field, id, gx, gy, (x - field.x[s]) * gy - (y - field.y[s]) * gx);
+  psm_collide8<V, M, Op, kForced>(f, op, fx, fy, l.drho, l.rho, l.jx, l.jy, l.usx, l.usy, w, is_inner, gx,
+                                  gy);
+  run.add(field, id, gx, gy, l.torque(field, gx, gy));
 }
 
 /// Eight cell codes as one GCC vector.
