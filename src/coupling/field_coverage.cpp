@@ -34,6 +34,7 @@ FieldCoverage::FieldCoverage(std::size_t solids, const parallel::Box& box, const
   field.momentum.assign(3 * solids, 0.0);
   field.runs_per_row = box.xm / 8;
   field.runs.assign(static_cast<std::size_t>(field.runs_per_row * box.ym), lbm::SolidField::kFluidRun);
+  field.pairs.assign(field.runs.size(), lbm::SolidField::TwoSolids{});
   run_dirty_.assign(field.runs.size(), 0);
 }
 
@@ -135,8 +136,8 @@ void FieldCoverage::resolve(lbm::SolidField& field) {
     const std::int64_t i0 = (static_cast<std::int64_t>(r) % field.runs_per_row) * 8;
     const std::size_t c = static_cast<std::size_t>(grid_.index(i0, j));
     const std::int32_t first = field.code[c];
-    bool fluid = true, interior = first <= -3, one = true;
-    std::int32_t solid = -1;
+    bool fluid = true, interior = first <= -3, more = false;
+    lbm::SolidField::TwoSolids two;
     unsigned inner = 0;
     for (std::size_t l = 0; l < 8; ++l) {
       const std::int32_t code = field.code[c + l];
@@ -144,15 +145,32 @@ void FieldCoverage::resolve(lbm::SolidField& field) {
       interior = interior && code == first;
       if (code >= 0 || code <= -3) {
         const std::int32_t id = code >= 0 ? code : lbm::SolidField::interior_id(code);
-        one = one && (solid < 0 || id == solid);
-        solid = id;
+        const auto bit = static_cast<std::uint8_t>(1u << l);
+        if (two.first < 0 || id == two.first) {
+          two.first = id;
+          two.first_lanes |= bit;
+        } else if (two.second < 0 || id == two.second) {
+          two.second = id;
+          two.second_lanes |= bit;
+        } else {
+          more = true;
+        }
         inner |= static_cast<unsigned>(code <= -3) << l;
       }
     }
-    field.runs[r] = fluid      ? lbm::SolidField::kFluidRun
-                    : interior ? first
-                    : one      ? lbm::SolidField::one_solid_run(solid, inner)
-                               : lbm::SolidField::kMixedRun;
+    two.inner = static_cast<std::uint8_t>(inner);
+    if (fluid) {
+      field.runs[r] = lbm::SolidField::kFluidRun;
+    } else if (interior) {
+      field.runs[r] = first;
+    } else if (two.second < 0) {
+      field.runs[r] = lbm::SolidField::one_solid_run(two.first, inner);
+    } else if (!more) {
+      field.runs[r] = lbm::SolidField::kTwoSolidRun;
+      field.pairs[r] = two;
+    } else {
+      field.runs[r] = lbm::SolidField::kMixedRun;
+    }
   }
   dirty_runs_.clear();
   dirty_.clear();

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <mpi.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <vector>
@@ -267,8 +268,8 @@ TEST(Coupling, DenseFieldRestoredFromCachedPositionsEqualsTheOriginal) {
 
 TEST(Coupling, RunClassesFollowTheCellCodes) {
   // Each run of eight owned cells is classed by its codes: no solid, one solid's deep interior, one
-  // solid's edge (with its interior lanes) or several solids; the kernel trusts the class instead of the
-  // codes, so a wrong class would collide cells by the wrong rule.
+  // solid's edge (with its interior lanes), two solids (named in SolidField::pairs) or more; the kernel
+  // trusts the class instead of the codes, so a wrong class would collide cells by the wrong rule.
   parallel::Decomposition dec(MPI_COMM_WORLD, kNx, kNy, true, true);
   lbm::Fluid fluid = periodic_fluid(dec);
   lbm::SolidField field;
@@ -312,7 +313,29 @@ TEST(Coupling, RunClassesFollowTheCellCodes) {
           EXPECT_EQ(F::run_inner(run), inner);
           ++seen[2];
         } else {
-          EXPECT_EQ(run, F::kMixedRun);
+          std::vector<std::int32_t> distinct;
+          unsigned lanes[2] = {0, 0};
+          for (int l = 0; l < 8; ++l) {
+            const std::int32_t code = field.code[static_cast<std::size_t>(g.index(8 * r + l, j))];
+            if (code >= 0 || code <= -3) {
+              const std::int32_t id = code >= 0 ? code : F::interior_id(code);
+              auto it = std::find(distinct.begin(), distinct.end(), id);
+              if (it == distinct.end()) it = distinct.insert(distinct.end(), id);
+              const auto k = static_cast<std::size_t>(it - distinct.begin());
+              if (k < 2) lanes[k] |= 1u << l;
+            }
+          }
+          if (distinct.size() == 2) {
+            ASSERT_EQ(run, F::kTwoSolidRun);
+            const F::TwoSolids& two = field.pairs[static_cast<std::size_t>(j * field.runs_per_row + r)];
+            EXPECT_EQ(two.first, distinct[0]);
+            EXPECT_EQ(two.second, distinct[1]);
+            EXPECT_EQ(two.first_lanes, lanes[0]);
+            EXPECT_EQ(two.second_lanes, lanes[1]);
+            EXPECT_EQ(two.inner, inner);
+          } else {
+            EXPECT_EQ(run, F::kMixedRun);
+          }
           ++seen[3];
         }
       }

@@ -12,6 +12,7 @@
 // allocation.
 #pragma once
 
+#include <climits>
 #include <cstddef>
 #include <cstdint>
 #include <type_traits>
@@ -40,13 +41,15 @@ struct SolidField {
   std::vector<double> momentum;
   // Per run of eight owned cells of a row (run r of row j, cells 8r..8r+7; index j * runs_per_row + r; a
   // row's last run of fewer than eight is not classed): kFluidRun (no solid), interior_code(id) (all eight
-  // deep interior of one solid), one_solid_run(id, inner) (cells of one solid and fluid or listed cells;
-  // bit l of `inner` set where cell 8r + l is a deep interior cell) or kMixedRun (cells of several
-  // solids). Lets the kernel take fluid and interior runs without reading the per-cell arrays, and runs of
-  // one solid's edge without reading the codes.
+  // deep interior of one solid), one_solid_run(id, inner) (cells of one solid and fluid or listed
+  // cells; bit l of `inner` set where cell 8r + l is a deep interior cell), kTwoSolidRun (cells of two
+  // solids, which pairs[j * runs_per_row + r] names) or kMixedRun (cells of more). Lets the kernel take fluid
+  // and interior runs without reading the per-cell arrays, and runs of one or two solids without reading the
+  // codes.
   static constexpr std::int32_t kFluidRun = -1;
   static constexpr std::int32_t kMixedRun = -2;
-  static constexpr std::int32_t kMaxSolids = 1 << 23;  // one_solid_run() fits an int32
+  static constexpr std::int32_t kTwoSolidRun = INT32_MIN;  // below every interior_code()
+  static constexpr std::int32_t kMaxSolids = 1 << 23;      // one_solid_run() fits an int32
   static constexpr std::int32_t one_solid_run(std::int32_t id, unsigned inner) {
     return (id << 8) | static_cast<std::int32_t>(inner & 0xffu);
   }
@@ -54,6 +57,13 @@ struct SolidField {
   static constexpr unsigned run_inner(std::int32_t run) { return static_cast<unsigned>(run) & 0xffu; }
   std::vector<std::int32_t> runs;
   std::int64_t runs_per_row = 0;
+  /// The two solids of a run classed kTwoSolidRun: bit l of `first_lanes` (`second_lanes`) set where cell
+  /// 8r + l is a cell of solid `first` (`second`), of `inner` where it is a deep interior cell.
+  struct TwoSolids {
+    std::int32_t first = -1, second = -1;
+    std::uint8_t first_lanes = 0, second_lanes = 0, inner = 0;
+  };
+  std::vector<TwoSolids> pairs;  // per run; read only where runs[] is kTwoSolidRun
 };
 
 namespace detail {
@@ -285,6 +295,40 @@ template <class V, class M, class Op, bool kForced>
   psm_collide8<V, M, Op, kForced>(f, op, fx, fy, l.drho, l.rho, l.jx, l.jy, l.usx, l.usy, w, is_inner, gx,
                                   gy);
   run.add(field, id, gx, gy, l.torque(field, gx, gy));
+}
+
+/// Eight cells of a run classed kTwoSolidRun (cells i0..i0+7 of local row j, plane offset c): psm_collide8()
+/// with each solid lane's velocity from the solid `two` names for it, and no codes read; each solid takes
+/// the momentum of its lanes.
+template <class V, class M, class Op, bool kForced>
+[[gnu::always_inline]] inline void two_solid_collide8(V* f, const Op& op, double fx, double fy,
+                                                      SolidField& field, MomentumRun<V>& run,
+                                                      const SolidField::TwoSolids& two, std::ptrdiff_t c,
+                                                      std::int64_t i0, std::int64_t j) {
+  const M bits = lane_bits<M>();
+  const M is_inner = (bits & static_cast<std::int64_t>(two.inner)) != 0;
+  const M in_first = (bits & static_cast<std::int64_t>(two.first_lanes)) != 0;
+  const M in_second = (bits & static_cast<std::int64_t>(two.second_lanes)) != 0;
+  const std::size_t a = static_cast<std::size_t>(two.first), b = static_cast<std::size_t>(two.second);
+  const double y = static_cast<double>(field.ys + j) + 0.5;
+  const V x = detail::lane_centres<V>(field, i0);
+  const V sx = in_first ? V{} + field.x[a] : V{} + field.x[b];
+  const V sy = in_first ? V{} + field.y[a] : V{} + field.y[b];
+  const V som = in_first ? V{} + field.omega[a] : V{} + field.omega[b];
+  const V sux = in_first ? V{} + field.ux[a] : V{} + field.ux[b];
+  const V suy = in_first ? V{} + field.uy[a] : V{} + field.uy[b];
+  // Solid velocity at each lane's cell centre: U + omega x (x - x_c), as rigid_velocity() makes it.
+  const V usx = sux - som * (y - sy), usy = suy + som * (x - sx);
+  V drho, jx, jy;
+  detail::density_momentum(f, drho, jx, jy);
+  const V rho = 1.0 + drho;
+  V w;
+  __builtin_memcpy(&w, &field.weight[static_cast<std::size_t>(c)], sizeof(V));
+  V gx, gy;
+  psm_collide8<V, M, Op, kForced>(f, op, fx, fy, drho, rho, jx, jy, usx, usy, w, is_inner, gx, gy);
+  const V gt = (x - sx) * gy - (y - sy) * gx;
+  run.add(field, two.first, in_first ? gx : V{}, in_first ? gy : V{}, in_first ? gt : V{});
+  run.add(field, two.second, in_second ? gx : V{}, in_second ? gy : V{}, in_second ? gt : V{});
 }
 
 /// Eight cell codes as one GCC vector.

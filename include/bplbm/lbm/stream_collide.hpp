@@ -143,8 +143,9 @@ using Mask8 = std::int64_t __attribute__((vector_size(64)));
 
 /// stream_collide_rows() with a solid field, run by run of eight cells (SolidField::runs): a stretch of
 /// fluid runs as stream_collide_rows() does, one solid's edge by one_solid_collide8(), its deep interior
-/// by interior_collide8(), runs of several solids by field_collide8(); the row's last cells, fewer than
-/// eight, padded into one vector of field_collide8(). The nodes as NodeCursor::set() does.
+/// by interior_collide8(), runs of two solids by two_solid_collide8(), of more by field_collide8(); the row's
+/// last cells, fewer than eight, padded into one vector of field_collide8(). The nodes as NodeCursor::set()
+/// does.
 template <class Op, bool kForced>
 void stream_collide_rows_field(const ConstPlanes& src, const Planes& dst, const LocalGrid& g, std::int64_t j0,
                                std::int64_t j1, const Op& op, double fx, double fy, SolidField& field,
@@ -172,12 +173,15 @@ void stream_collide_rows_field(const ConstPlanes& src, const Planes& dst, const 
       const std::ptrdiff_t c = row + r * kLanes;
       if (run_class == SolidField::kMixedRun)
         __builtin_prefetch(field.code.data() + c + kPrefetchCells, 0, 0);
-      if (run_class >= 0 || run_class == SolidField::kMixedRun)
+      if (run_class >= 0 || run_class == SolidField::kMixedRun || run_class == SolidField::kTwoSolidRun)
         __builtin_prefetch(field.weight.data() + c + kPrefetchCells, 0, 0);
       Vec8 f[9];
       pull8(src, c, offset, f);
       if (run_class >= 0) {  // one solid's edge
         one_solid_collide8<Vec8, Mask8, Op, kForced>(f, op, fx, fy, field, run, c, c - row, j, run_class);
+      } else if (run_class == SolidField::kTwoSolidRun) {
+        const SolidField::TwoSolids& two = field.pairs[static_cast<std::size_t>(j * field.runs_per_row + r)];
+        two_solid_collide8<Vec8, Mask8, Op, kForced>(f, op, fx, fy, field, run, two, c, c - row, j);
       } else if (run_class == SolidField::kMixedRun) {
         field_collide8<Vec8, Mask8, Op, kForced>(f, op, fx, fy, field, run, c, c - row, j, kLanes);
       } else {  // one solid's deep interior
