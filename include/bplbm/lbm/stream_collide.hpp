@@ -161,6 +161,10 @@ void stream_collide_rows_field(const ConstPlanes& src, const Planes& dst, const 
       if (runs[r] == SolidField::kFluidRun) {  // a stretch of fluid runs, as stream_collide_rows()
         do {
           const std::ptrdiff_t c = row + r * kLanes;
+          // The weights are hinted at every run, as one more stream: hinted only at the solid runs that
+          // read them (the solid runs ahead were missed), a grain's edge often waited on a weight line
+          // from memory. kernel-bench: 1.32-1.34 x pure against 1.39-1.45.
+          __builtin_prefetch(field.weight.data() + c + kPrefetchCells, 0, 0);
           Vec8 f[9];
           pull8(src, c, offset, f);
           op.template collide<kForced>(f, fx, fy);
@@ -173,8 +177,7 @@ void stream_collide_rows_field(const ConstPlanes& src, const Planes& dst, const 
       const std::ptrdiff_t c = row + r * kLanes;
       if (run_class == SolidField::kMixedRun)
         __builtin_prefetch(field.code.data() + c + kPrefetchCells, 0, 0);
-      if (run_class >= 0 || run_class == SolidField::kMixedRun || run_class == SolidField::kTwoSolidRun)
-        __builtin_prefetch(field.weight.data() + c + kPrefetchCells, 0, 0);
+      __builtin_prefetch(field.weight.data() + c + kPrefetchCells, 0, 0);
       Vec8 f[9];
       pull8(src, c, offset, f);
       if (run_class >= 0) {  // one solid's edge
