@@ -20,6 +20,8 @@
 //   field, all fluid      the same field with every run marked fluid (the cost of the field's loop)
 //   field, all edge       every run marked one grain's edge (grain 0, no interior lane)
 //   field, all interior   every run marked one grain's deep interior (grain 0)
+//   field, classes sorted the field's run classes sorted within each row: the same work without the
+//                         changes of class along a row (mispredicted branches, momentum flushes)
 // Times are rank 0's (the ranks wait for each other in the halo exchange every step).
 #include <mpi.h>
 #include <petscsys.h>
@@ -31,6 +33,7 @@
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "bplbm/coupling/field_coverage.hpp"
@@ -140,13 +143,14 @@ int run(const Options& o) {
   coverage.update(discs, field, shared);
 
   // Shares of the run classes, over all ranks.
-  double count[4] = {0, 0, 0, 0};  // fluid, interior, edge, several grains
+  double count[5] = {0, 0, 0, 0, 0};  // fluid, interior, edge, two grains, more
   for (const std::int32_t r : field.runs) {
-    const int k = r == lbm::SolidField::kFluidRun ? 0 : r == lbm::SolidField::kMixedRun ? 3 : r >= 0 ? 2 : 1;
+    using F = lbm::SolidField;
+    const int k = r == F::kFluidRun ? 0 : r == F::kTwoSolidRun ? 3 : r == F::kMixedRun ? 4 : r >= 0 ? 2 : 1;
     count[k] += 1.0;
   }
-  MPI_Allreduce(MPI_IN_PLACE, count, 4, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
-  const double runs = count[0] + count[1] + count[2] + count[3];
+  MPI_Allreduce(MPI_IN_PLACE, count, 5, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
+  const double runs = count[0] + count[1] + count[2] + count[3] + count[4];
 
   auto marked = [&](std::int32_t every) {
     lbm::SolidField f = field;
@@ -156,6 +160,19 @@ int run(const Options& o) {
   lbm::SolidField all_fluid = marked(lbm::SolidField::kFluidRun);
   lbm::SolidField all_edge = marked(lbm::SolidField::one_solid_run(0, 0));
   lbm::SolidField all_interior = marked(lbm::SolidField::interior_code(0));
+  // The same classes, sorted within each row (each run then collided by a class not its own: the cost of
+  // the same work without the changes of class along a row); a two-grain run keeps its grains.
+  lbm::SolidField sorted = field;
+  for (std::size_t j = 0; j < sorted.runs.size(); j += static_cast<std::size_t>(sorted.runs_per_row)) {
+    std::vector<std::pair<std::int32_t, lbm::SolidField::TwoSolids>> row;
+    for (std::size_t r = j; r < j + static_cast<std::size_t>(sorted.runs_per_row); ++r)
+      row.emplace_back(sorted.runs[r], sorted.pairs[r]);
+    std::stable_sort(row.begin(), row.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    for (std::size_t r = 0; r < row.size(); ++r) {
+      sorted.runs[j + r] = row[r].first;
+      sorted.pairs[j + r] = row[r].second;
+    }
+  }
 
   struct Variant {
     const char* name;
@@ -167,7 +184,8 @@ int run(const Options& o) {
                                    {"field", &field, true, {}},
                                    {"field, all fluid", &all_fluid, false, {}},
                                    {"field, all edge", &all_edge, false, {}},
-                                   {"field, all interior", &all_interior, false, {}}};
+                                   {"field, all interior", &all_interior, false, {}},
+                                   {"field, classes sorted", &sorted, false, {}}};
   auto time = [&](Variant& v) {
     fluid.set_solid_field(v.field);
     fluid.set_solid_cells(v.shared_cells ? shared : std::vector<lbm::SolidCell>{});
@@ -194,10 +212,10 @@ int run(const Options& o) {
         o.sample.empty() ? "hexagonal packing, radius 12-20 cells" : o.sample.c_str(), o.tau, o.steps,
         o.repeats);
     std::printf(
-        "runs of eight: fluid %.1f %%, deep interior %.1f %%, one grain's edge %.1f %%, several grains "
-        "%.1f %%; cells shared by grains %zu (rank 0)\n",
+        "runs of eight: fluid %.1f %%, deep interior %.1f %%, one grain's edge %.1f %%, two grains %.1f %%, "
+        "more %.2f %%; cells shared by grains %zu (rank 0)\n",
         100.0 * count[0] / runs, 100.0 * count[1] / runs, 100.0 * count[2] / runs, 100.0 * count[3] / runs,
-        shared.size());
+        100.0 * count[4] / runs, shared.size());
     const double pure = median(variants[0].ms);
     std::printf("%-22s %10s %10s %14s\n", "variant", "ms/step", "/ pure", "MLUPS (all)");
     for (const Variant& v : variants) {
