@@ -215,29 +215,41 @@ template <class V, class M, class Op, bool kForced>
     const V ws = is_inner ? one : w;  // B, and 1 in inner lanes
     const V a = is_inner ? one : (1.0 - w) * op.omega_plus;
     const V b = is_inner ? -one : (1.0 - w) * op.omega_minus;
-    const V ad = a * drho, ram = rho * (a - ws), rw = rho * ws, ha = 0.5 * a;
-    const V r3 = 3.0 * rho;
-    const V r3bw = r3 * (b + ws), r3w = r3 * ws, md = 0.5 * b + ws;
+    // Per pair, with P and M the pair's equilibrium parts (P = w_k (base + 4.5 ram eu_f^2 + 4.5 rw eu_s^2),
+    // M = 3 w_k rho ((b + B) eu_f + B eu_s)): f_k += p + m and f_o += p - m become
+    // f_k = alpha f_k + beta f_o + (P + M) and f_o = alpha f_o + beta f_k + (P - M), alpha = 1 - a/2 - md,
+    // beta = md - a/2 (inner lanes: alpha = beta = 0, f^eq exactly). The coefficients are scaled by the
+    // two weights once, not per pair.
+    const V ram = rho * (a - ws), rw = rho * ws, rbw = rho * (b + ws);
+    const V base = a * drho - (ram * usq_f + rw * usq_s);
+    const V ha = 0.5 * a, md = 0.5 * b + ws;
+    const V alpha = (1.0 - ha) - md, beta = md - ha;
     V fluid_share{};  // (1 - B): the share of the fluid collision's forcing
     if constexpr (kForced) fluid_share = one - ws;
-    f[0] += kW0 * (ad - (ram * usq_f + rw * usq_s)) - a * f[0];
+    f[0] = kW0 * base + (1.0 - a) * f[0];
     if constexpr (kForced) f[0] += fluid_share * ((1.0 - 0.5 * op.omega_plus) * kW0 * (-3.0 * uf));
-    auto pair = [&](int k, int o, double wk, const V& eu_s, const V& eu_f, double ef) {
-      const V fs = f[k] + f[o], dk = f[k] - f[o];
-      const V t_f = 4.5 * eu_f * eu_f - usq_f, t_s = 4.5 * eu_s * eu_s - usq_s;
-      V p = wk * (ad + ram * t_f + rw * t_s) - ha * fs;
-      V m = wk * (r3bw * eu_f + r3w * eu_s) - md * dk;
+    struct Scaled {
+      V d, cf, cs, mf, ms;
+    };
+    auto scaled = [&](double wk) {
+      return Scaled{wk * base, (4.5 * wk) * ram, (4.5 * wk) * rw, (3.0 * wk) * rbw, (3.0 * wk) * rw};
+    };
+    const Scaled s1 = scaled(kW1), s2 = scaled(kW2);
+    auto pair = [&](int k, int o, const Scaled& c, double wk, const V& eu_s, const V& eu_f, double ef) {
+      V p = c.d + c.cf * (eu_f * eu_f) + c.cs * (eu_s * eu_s);
+      V m = c.mf * eu_f + c.ms * eu_s;
       if constexpr (kForced) {
         p += fluid_share * ((1.0 - 0.5 * op.omega_plus) * wk * (9.0 * eu_f * ef - 3.0 * uf));
         m += fluid_share * ((1.0 - 0.5 * op.omega_minus) * wk * 3.0 * ef);
       }
-      f[k] += p + m;
-      f[o] += p - m;
+      const V fk = f[k], fo = f[o];
+      f[k] = alpha * fk + (beta * fo + (p + m));
+      f[o] = alpha * fo + (beta * fk + (p - m));
     };
-    pair(1, 3, kW1, usx, ux, fx);
-    pair(2, 4, kW1, usy, uy, fy);
-    pair(5, 7, kW2, usx + usy, ux + uy, fx + fy);
-    pair(6, 8, kW2, usy - usx, uy - ux, fy - fx);
+    pair(1, 3, s1, kW1, usx, ux, fx);
+    pair(2, 4, s1, kW1, usy, uy, fy);
+    pair(5, 7, s2, kW2, usx + usy, ux + uy, fx + fy);
+    pair(6, 8, s2, kW2, usy - usx, uy - ux, fy - fx);
   } else {
     const V pre[kQ] = {f[0], f[1], f[2], f[3], f[4], f[5], f[6], f[7], f[8]};
     bool all_solid = true;
