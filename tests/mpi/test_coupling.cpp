@@ -278,6 +278,7 @@ TEST(Coupling, RunClassesFollowTheCellCodes) {
   std::vector<lbm::SolidCell> shared;
   using F = lbm::SolidField;
   long seen[4] = {0, 0, 0, 0};  // fluid, interior, one solid, several
+  long two_seen = 0;            // of the several: runs of two solids (two_solid_collide8())
   for (int s = 0; s < 12; ++s) {
     std::vector<coupling::SolidDisc> discs = moving_discs(s);
     discs[0].disc.r = 9.5;  // wide enough for runs of eight interior cells
@@ -333,6 +334,7 @@ TEST(Coupling, RunClassesFollowTheCellCodes) {
             EXPECT_EQ(two.first_lanes, lanes[0]);
             EXPECT_EQ(two.second_lanes, lanes[1]);
             EXPECT_EQ(two.inner, inner);
+            ++two_seen;
           } else {
             EXPECT_EQ(run, F::kMixedRun);
           }
@@ -343,6 +345,8 @@ TEST(Coupling, RunClassesFollowTheCellCodes) {
   }
   MPI_Allreduce(MPI_IN_PLACE, seen, 4, MPI_LONG, MPI_SUM, dec.comm());
   for (long n : seen) EXPECT_GT(n, 0) << seen[0] << " " << seen[1] << " " << seen[2] << " " << seen[3];
+  MPI_Allreduce(MPI_IN_PLACE, &two_seen, 1, MPI_LONG, MPI_SUM, dec.comm());
+  EXPECT_GT(two_seen, 0);
 }
 
 }  // namespace
