@@ -286,46 +286,36 @@ TEST(Coupling, RunClassesFollowTheCellCodes) {
     const lbm::LocalGrid& g = fluid.grid();
     for (std::int64_t j = 0; j < g.ym; ++j) {
       for (std::int64_t r = 0; r < field.runs_per_row; ++r) {
-        std::vector<std::int32_t> ids;
+        std::vector<std::int32_t> distinct;  // the solids of the run, in lane order
+        unsigned lanes[2] = {0, 0};          // the lanes of the first two
         unsigned inner = 0;
         bool one_interior = true;
         const std::int32_t first = field.code[static_cast<std::size_t>(g.index(8 * r, j))];
         for (int l = 0; l < 8; ++l) {
           const std::int32_t code = field.code[static_cast<std::size_t>(g.index(8 * r + l, j))];
           one_interior = one_interior && code <= -3 && code == first;
-          if (code >= 0) ids.push_back(code);
-          if (code <= -3) {
-            ids.push_back(F::interior_id(code));
-            inner |= 1u << l;
+          if (code <= -3) inner |= 1u << l;
+          if (code >= 0 || code <= -3) {
+            const std::int32_t id = code >= 0 ? code : F::interior_id(code);
+            auto it = std::find(distinct.begin(), distinct.end(), id);
+            if (it == distinct.end()) it = distinct.insert(distinct.end(), id);
+            const auto k = static_cast<std::size_t>(it - distinct.begin());
+            if (k < 2) lanes[k] |= 1u << l;
           }
         }
         const std::int32_t run = field.runs[static_cast<std::size_t>(j * field.runs_per_row + r)];
-        bool one = !ids.empty();
-        for (std::int32_t id : ids) one = one && id == ids[0];
-        if (ids.empty()) {
+        if (distinct.empty()) {
           EXPECT_EQ(run, F::kFluidRun);
           ++seen[0];
         } else if (one_interior) {
           EXPECT_EQ(run, first);
           ++seen[1];
-        } else if (one) {
+        } else if (distinct.size() == 1) {
           ASSERT_GE(run, 0);
-          EXPECT_EQ(F::run_solid(run), ids[0]);
+          EXPECT_EQ(F::run_solid(run), distinct[0]);
           EXPECT_EQ(F::run_inner(run), inner);
           ++seen[2];
         } else {
-          std::vector<std::int32_t> distinct;
-          unsigned lanes[2] = {0, 0};
-          for (int l = 0; l < 8; ++l) {
-            const std::int32_t code = field.code[static_cast<std::size_t>(g.index(8 * r + l, j))];
-            if (code >= 0 || code <= -3) {
-              const std::int32_t id = code >= 0 ? code : F::interior_id(code);
-              auto it = std::find(distinct.begin(), distinct.end(), id);
-              if (it == distinct.end()) it = distinct.insert(distinct.end(), id);
-              const auto k = static_cast<std::size_t>(it - distinct.begin());
-              if (k < 2) lanes[k] |= 1u << l;
-            }
-          }
           if (distinct.size() == 2) {
             ASSERT_EQ(run, F::kTwoSolidRun);
             const F::TwoSolids& two = field.pairs[static_cast<std::size_t>(j * field.runs_per_row + r)];

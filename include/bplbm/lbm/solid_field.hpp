@@ -12,7 +12,6 @@
 // allocation.
 #pragma once
 
-#include <climits>
 #include <cstddef>
 #include <cstdint>
 #include <type_traits>
@@ -309,6 +308,23 @@ template <class V, class M, class Op, bool kForced>
   run.add(field, id, gx, gy, l.torque(field, gx, gy));
 }
 
+/// psm_collide8() for eight cells whose solids' motions are given per lane (centre (sx, sy), velocity
+/// (sux, suy), angular velocity som; cell centres x, row centre y): the solid velocity at each cell centre,
+/// U + omega x (x - x_c) as rigid_velocity() makes it, the collision, and each lane's momentum (gx, gy) and
+/// its torque gt about its solid's centre. For the runs of several solids.
+template <class V, class M, class Op, bool kForced>
+[[gnu::always_inline]] inline void psm_lanes_collide8(V* f, const Op& op, double fx, double fy, const V& x,
+                                                      double y, const V& sx, const V& sy, const V& sux,
+                                                      const V& suy, const V& som, const V& w,
+                                                      const M& is_inner, V& gx, V& gy, V& gt) {
+  const V usx = sux - som * (y - sy), usy = suy + som * (x - sx);
+  V drho, jx, jy;
+  detail::density_momentum(f, drho, jx, jy);
+  const V rho = 1.0 + drho;
+  psm_collide8<V, M, Op, kForced>(f, op, fx, fy, drho, rho, jx, jy, usx, usy, w, is_inner, gx, gy);
+  gt = (x - sx) * gy - (y - sy) * gx;
+}
+
 /// Eight cells of a run classed kTwoSolidRun (cells i0..i0+7 of local row j, plane offset c): psm_collide8()
 /// with each solid lane's velocity from the solid `two` names for it, and no codes read; each solid takes
 /// the momentum of its lanes.
@@ -329,16 +345,10 @@ template <class V, class M, class Op, bool kForced>
   const V som = in_first ? V{} + field.omega[a] : V{} + field.omega[b];
   const V sux = in_first ? V{} + field.ux[a] : V{} + field.ux[b];
   const V suy = in_first ? V{} + field.uy[a] : V{} + field.uy[b];
-  // Solid velocity at each lane's cell centre: U + omega x (x - x_c), as rigid_velocity() makes it.
-  const V usx = sux - som * (y - sy), usy = suy + som * (x - sx);
-  V drho, jx, jy;
-  detail::density_momentum(f, drho, jx, jy);
-  const V rho = 1.0 + drho;
   V w;
   __builtin_memcpy(&w, &field.weight[static_cast<std::size_t>(c)], sizeof(V));
-  V gx, gy;
-  psm_collide8<V, M, Op, kForced>(f, op, fx, fy, drho, rho, jx, jy, usx, usy, w, is_inner, gx, gy);
-  const V gt = (x - sx) * gy - (y - sy) * gx;
+  V gx, gy, gt;
+  psm_lanes_collide8<V, M, Op, kForced>(f, op, fx, fy, x, y, sx, sy, sux, suy, som, w, is_inner, gx, gy, gt);
   run.add(field, two.first, in_first ? gx : V{}, in_first ? gy : V{}, in_first ? gt : V{});
   run.add(field, two.second, in_second ? gx : V{}, in_second ? gy : V{}, in_second ? gt : V{});
 }
@@ -395,14 +405,8 @@ template <class V, class M, class Op, bool kForced>
   }
   const double y = static_cast<double>(field.ys + j) + 0.5;
   const V x = detail::lane_centres<V>(field, i0);
-  // Solid velocity at each lane's cell centre: U + omega x (x - x_c), as rigid_velocity() makes it.
-  const V usx = sux - som * (y - sy), usy = suy + som * (x - sx);
-  V drho, jx, jy;
-  detail::density_momentum(f, drho, jx, jy);
-  const V rho = 1.0 + drho;
-  V gx, gy;
-  psm_collide8<V, M, Op, kForced>(f, op, fx, fy, drho, rho, jx, jy, usx, usy, w, is_inner, gx, gy);
-  const V gt = (x - sx) * gy - (y - sy) * gx;
+  V gx, gy, gt;
+  psm_lanes_collide8<V, M, Op, kForced>(f, op, fx, fy, x, y, sx, sy, sux, suy, som, w, is_inner, gx, gy, gt);
   // Each solid of the vector takes the sum of its lanes.
   while (solid_bits != 0) {
     const int l = __builtin_ctz(solid_bits);
