@@ -13,14 +13,13 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
-#include <fstream>
 #include <sstream>
 #include <stdexcept>
 #include <tuple>
 #include <utility>
 
 #include "bplbm/core/error.hpp"
+#include "bplbm/core/text.hpp"
 
 namespace bplbm::core {
 namespace {
@@ -52,40 +51,6 @@ std::string format_real_toml(double v) {
   return s;
 }
 
-/// `s` as a TOML basic string, with quotes and escapes.
-std::string toml_quote(std::string_view s) {
-  std::string out = "\"";
-  for (const char c : s) {
-    const auto u = static_cast<unsigned char>(c);
-    switch (c) {
-      case '"':
-        out += "\\\"";
-        break;
-      case '\\':
-        out += "\\\\";
-        break;
-      case '\n':
-        out += "\\n";
-        break;
-      case '\t':
-        out += "\\t";
-        break;
-      case '\r':
-        out += "\\r";
-        break;
-      default:
-        if (u < 0x20 || u == 0x7f) {
-          char buf[8];
-          std::snprintf(buf, sizeof buf, "\\u%04X", static_cast<unsigned>(u));
-          out += buf;
-        } else {
-          out += c;
-        }
-    }
-  }
-  return out + "\"";
-}
-
 /// `s` for a one-line message: control characters escaped (\n, \u0001, ...), cut after `max` bytes.
 std::string printable(std::string_view s, std::size_t max = 60) {
   bool cut = false;
@@ -102,8 +67,7 @@ std::string printable(std::string_view s, std::size_t max = 60) {
       out += c;
       continue;
     }
-    const std::string q = toml_quote(std::string_view(&c, 1));  // "\n", "\u0001", ... in quotes
-    out += q.substr(1, q.size() - 2);
+    out += escape(std::string_view(&c, 1), TextSyntax::kToml);  // \n, \u0001, ...
   }
   return cut ? out + "..." : out;
 }
@@ -198,7 +162,7 @@ bool is_dotted_bare_key(std::string_view name) {
 
 /// One key segment as written in dotted names: bare if possible, else quoted.
 std::string display_segment(std::string_view seg) {
-  return is_bare_key(seg) ? std::string(seg) : toml_quote(seg);
+  return is_bare_key(seg) ? std::string(seg) : quote(seg, TextSyntax::kToml);
 }
 
 std::string join_key(std::string_view prefix, std::string_view segment) {
@@ -433,7 +397,7 @@ std::string to_toml(const Value& v) {
     std::string operator()(std::int64_t i) const { return std::to_string(i); }
     std::string operator()(double d) const { return format_real_toml(d); }
     std::string operator()(bool b) const { return b ? "true" : "false"; }
-    std::string operator()(const std::string& s) const { return toml_quote(s); }
+    std::string operator()(const std::string& s) const { return quote(s, TextSyntax::kToml); }
     std::string operator()(const std::vector<double>& l) const {
       std::string out = "[";
       for (std::size_t i = 0; i < l.size(); ++i) out += (i ? ", " : "") + format_real_toml(l[i]);
@@ -609,7 +573,7 @@ void report_parse_error(const toml::parse_error& e, std::string_view text, Diagn
 
 }  // namespace
 
-// -------------------------------------------------------------------------------------------------------------
+// -----------------------------------------------------------------------------------------------------------
 // Schema
 
 Schema& Schema::add(KeySpec spec) {
@@ -681,7 +645,7 @@ std::string Schema::markdown_table() const {
   return out;
 }
 
-// -------------------------------------------------------------------------------------------------------------
+// -----------------------------------------------------------------------------------------------------------
 // --set arguments
 
 Override parse_set_argument(std::string_view arg, int arg_index) {
@@ -700,7 +664,7 @@ Override parse_set_argument(std::string_view arg, int arg_index) {
   return Override{std::string(key), std::string(value), arg_index};
 }
 
-// -------------------------------------------------------------------------------------------------------------
+// -----------------------------------------------------------------------------------------------------------
 // Config
 
 namespace {
@@ -826,18 +790,6 @@ Config Config::parse(std::string_view text, const std::string& filename, const S
 
   diag.throw_if_any();
   return cfg;
-}
-
-Config Config::load(const std::string& path, const Schema& schema, const std::vector<Override>& overrides) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec))
-    throw IoError("cannot read input file '" + path + "': is a directory");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw IoError("cannot open input file '" + path + "'");
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw IoError("cannot read input file '" + path + "'");
-  return parse(text.str(), path, schema, overrides);
 }
 
 const KeySpec& Config::spec_of(std::string_view key) const {

@@ -1,4 +1,5 @@
 add_library(bplbm_io STATIC
+  hdf5.cpp
   field_file.cpp
   xdmf.cpp
   checkpoint.cpp
@@ -7,4 +8,4 @@ add_library(bplbm_io STATIC
   particle_file.cpp
   array_group.cpp)
 target_include_directories(bplbm_io PUBLIC ${PROJECT_SOURCE_DIR}/include)
-target_link_libraries(bplbm_io PUBLIC PkgConfig::HDF5MPI MPI::MPI_CXX)
+target_link_libraries(bplbm_io PUBLIC bplbm_core PkgConfig::HDF5MPI MPI::MPI_CXX)

@@ -6,66 +6,21 @@
 #include <algorithm>
 #include <array>
 #include <stdexcept>
-#include <type_traits>
 #include <utility>
 #include <vector>
 
 #include "bplbm/core/error.hpp"
+#include "bplbm/io/hdf5.hpp"
 
 namespace bplbm::io {
 namespace {
 
-static_assert(std::is_same_v<hid_t, std::int64_t>, "FieldFile stores hid_t as std::int64_t");
-
 using core::IoError;
-
-/// Owns one HDF5 identifier.
-class Hid {
- public:
-  using Closer = herr_t (*)(hid_t);
-  Hid(hid_t id, Closer closer) : id_(id), closer_(closer) {}
-  ~Hid() {
-    if (id_ >= 0) closer_(id_);
-  }
-  Hid(Hid&& other) noexcept : id_(std::exchange(other.id_, -1)), closer_(other.closer_) {}
-  Hid(const Hid&) = delete;
-  Hid& operator=(const Hid&) = delete;
-  Hid& operator=(Hid&&) = delete;
-  hid_t get() const { return id_; }
-
- private:
-  hid_t id_;
-  Closer closer_;
-};
-
-herr_t innermost_error(unsigned n, const H5E_error2_t* err, void* data) {
-  if (n == 0 && err->desc != nullptr) *static_cast<std::string*>(data) = err->desc;
-  return 0;
-}
-
-[[noreturn]] void fail(const std::string& path, const std::string& op) {
-  std::string detail;
-  H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, innermost_error, &detail);
-  H5Eclear2(H5E_DEFAULT);
-  throw IoError("HDF5 file '" + path + "': cannot " + op + (detail.empty() ? "" : " (" + detail + ")"));
-}
-
-void check(herr_t status, const std::string& path, const std::string& op) {
-  if (status < 0) fail(path, op);
-}
-
-Hid make(hid_t id, Hid::Closer closer, const std::string& path, const std::string& op) {
-  if (id < 0) fail(path, op);
-  return Hid(id, closer);
-}
-
-void quiet_hdf5() {
-  static const bool done = [] {
-    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-    return true;
-  }();
-  (void)done;
-}
+using hdf5::check;
+using hdf5::fail;
+using hdf5::Handle;
+using hdf5::Kind;
+using hdf5::make;
 
 /// Collective sanity check of the decomposition; throws the same std::invalid_argument on all ranks.
 void check_box(MPI_Comm comm, const Box& b) {
@@ -84,8 +39,8 @@ void check_box(MPI_Comm comm, const Box& b) {
                                 " cells)");
 }
 
-Hid file_access(MPI_Comm comm, const std::string& path) {
-  Hid fapl = make(H5Pcreate(H5P_FILE_ACCESS), H5Pclose, path, "create file access list");
+Handle file_access(MPI_Comm comm, const std::string& path) {
+  Handle fapl = make(H5Pcreate(H5P_FILE_ACCESS), Kind::kPropertyList, path, "create file access list");
   check(H5Pset_fapl_mpio(fapl.get(), comm, MPI_INFO_NULL), path, "select the MPI-IO driver");
   // Metadata is read by one rank and broadcast, and written collectively: scales to many ranks.
   check(H5Pset_all_coll_metadata_ops(fapl.get(), true), path, "set collective metadata reads");
@@ -93,17 +48,17 @@ Hid file_access(MPI_Comm comm, const std::string& path) {
   return fapl;
 }
 
-Hid collective_transfer(const std::string& path) {
-  Hid dxpl = make(H5Pcreate(H5P_DATASET_XFER), H5Pclose, path, "create transfer list");
+Handle collective_transfer(const std::string& path) {
+  Handle dxpl = make(H5Pcreate(H5P_DATASET_XFER), Kind::kPropertyList, path, "create transfer list");
   check(H5Pset_dxpl_mpio(dxpl.get(), H5FD_MPIO_COLLECTIVE), path, "set collective transfers");
   return dxpl;
 }
 
 /// Selects this rank's box (all components) in `fspace` and returns the matching contiguous memory space.
-Hid select_box(hid_t fspace, const Box& b, hsize_t ncomp, const std::string& path) {
+Handle select_box(hid_t fspace, const Box& b, hsize_t ncomp, const std::string& path) {
   const hsize_t count = static_cast<hsize_t>(b.xm * b.ym) * ncomp;
-  Hid mspace = make(H5Screate_simple(1, std::array<hsize_t, 1>{count > 0 ? count : 1}.data(), nullptr),
-                    H5Sclose, path, "create memory dataspace");
+  Handle mspace = make(H5Screate_simple(1, std::array<hsize_t, 1>{count > 0 ? count : 1}.data(), nullptr),
+                       Kind::kDataspace, path, "create memory dataspace");
   if (count == 0) {  // still takes part in the collective transfer
     check(H5Sselect_none(fspace), path, "select nothing in file");
     check(H5Sselect_none(mspace.get()), path, "select nothing in memory");
@@ -130,19 +85,19 @@ void write_packed(hid_t file, const std::string& path, const Box& b, const std::
                   hid_t file_type, hid_t mem_type, const void* packed) {
   const std::string what = "dataset '" + name + "'";
   const std::array<hsize_t, 3> dims{static_cast<hsize_t>(b.ny), static_cast<hsize_t>(b.nx), ncomp};
-  Hid fspace = make(H5Screate_simple(ncomp == 1 ? 2 : 3, dims.data(), nullptr), H5Sclose, path,
-                    "create dataspace of " + what);
-  Hid lcpl = make(H5Pcreate(H5P_LINK_CREATE), H5Pclose, path, "create link list");
+  Handle fspace = make(H5Screate_simple(ncomp == 1 ? 2 : 3, dims.data(), nullptr), Kind::kDataspace, path,
+                       "create dataspace of " + what);
+  Handle lcpl = make(H5Pcreate(H5P_LINK_CREATE), Kind::kPropertyList, path, "create link list");
   check(H5Pset_create_intermediate_group(lcpl.get(), 1), path, "allow intermediate groups");
-  Hid dcpl = make(H5Pcreate(H5P_DATASET_CREATE), H5Pclose, path, "create dataset list");
+  Handle dcpl = make(H5Pcreate(H5P_DATASET_CREATE), Kind::kPropertyList, path, "create dataset list");
   check(H5Pset_layout(dcpl.get(), H5D_CONTIGUOUS), path, "set contiguous layout");
   check(H5Pset_alloc_time(dcpl.get(), H5D_ALLOC_TIME_EARLY), path, "set allocation time");
   check(H5Pset_fill_time(dcpl.get(), H5D_FILL_TIME_NEVER), path, "disable fill values");
-  Hid dset =
+  Handle dset =
       make(H5Dcreate2(file, name.c_str(), file_type, fspace.get(), lcpl.get(), dcpl.get(), H5P_DEFAULT),
-           H5Dclose, path, "create " + what + " (exists already?)");
-  Hid mspace = select_box(fspace.get(), b, ncomp, path);
-  Hid dxpl = collective_transfer(path);
+           Kind::kDataset, path, "create " + what + " (exists already?)");
+  Handle mspace = select_box(fspace.get(), b, ncomp, path);
+  Handle dxpl = collective_transfer(path);
   check(H5Dwrite(dset.get(), mem_type, mspace.get(), fspace.get(), dxpl.get(), packed), path,
         "write " + what);
 }
@@ -166,21 +121,22 @@ void check_stride(const Box& b, std::ptrdiff_t stride, const void* data) {
 }
 
 /// Opens attribute `name` of `object`; IoError if the object or the attribute is missing.
-Hid open_attribute(hid_t file, const std::string& path, const std::string& object, const std::string& name) {
+Handle open_attribute(hid_t file, const std::string& path, const std::string& object,
+                      const std::string& name) {
   const std::string what = "attribute '" + name + "' of '" + object + "'";
-  const htri_t exists = H5Aexists_by_name(file, object.c_str(), name.c_str(), H5P_DEFAULT);
-  if (exists < 0) fail(path, "look up " + what + " (no such object?)");
-  if (exists == 0) throw IoError("HDF5 file '" + path + "': " + what + " not found");
-  Hid attr = make(H5Aopen_by_name(file, object.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
-                  path, "open " + what);
-  Hid space = make(H5Aget_space(attr.get()), H5Sclose, path, "get dataspace of " + what);
+  if (!hdf5::check_bool(H5Aexists_by_name(file, object.c_str(), name.c_str(), H5P_DEFAULT), path,
+                        "look up " + what + " (no such object?)"))
+    throw IoError("HDF5 file '" + path + "': " + what + " not found");
+  Handle attr = make(H5Aopen_by_name(file, object.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT),
+                     Kind::kAttribute, path, "open " + what);
+  Handle space = make(H5Aget_space(attr.get()), Kind::kDataspace, path, "get dataspace of " + what);
   if (H5Sget_simple_extent_npoints(space.get()) != 1)
     throw IoError("HDF5 file '" + path + "': " + what + " is not a single value");
   return attr;
 }
 
 H5T_class_t attribute_class(hid_t attr, const std::string& path) {
-  Hid type = make(H5Aget_type(attr), H5Tclose, path, "get attribute type");
+  Handle type = make(H5Aget_type(attr), Kind::kDatatype, path, "get attribute type");
   return H5Tget_class(type.get());
 }
 
@@ -188,18 +144,15 @@ H5T_class_t attribute_class(hid_t attr, const std::string& path) {
 void put_attribute(hid_t file, const std::string& path, const std::string& object, const std::string& name,
                    hid_t file_type, hid_t mem_type, const void* value) {
   const std::string what = "attribute '" + name + "' of '" + object + "'";
-  Hid obj = make(H5Oopen(file, object.c_str(), H5P_DEFAULT), H5Oclose, path, "open object '" + object + "'");
-  const htri_t exists = H5Aexists(obj.get(), name.c_str());
-  if (exists < 0) fail(path, "look up " + what);
-  if (exists > 0) check(H5Adelete(obj.get(), name.c_str()), path, "replace " + what);
-  Hid space = make(H5Screate(H5S_SCALAR), H5Sclose, path, "create scalar dataspace");
-  Hid attr = make(H5Acreate2(obj.get(), name.c_str(), file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT),
-                  H5Aclose, path, "create " + what);
-  check(H5Awrite(attr.get(), mem_type, value), path, "write " + what);
+  Handle obj =
+      make(H5Oopen(file, object.c_str(), H5P_DEFAULT), Kind::kObject, path, "open object '" + object + "'");
+  if (hdf5::check_bool(H5Aexists(obj.get(), name.c_str()), path, "look up " + what))
+    check(H5Adelete(obj.get(), name.c_str()), path, "replace " + what);
+  hdf5::write_scalar_attribute(obj.get(), name, file_type, mem_type, value, path, what);
 }
 
-Hid utf8_string_type(const std::string& path) {
-  Hid type = make(H5Tcopy(H5T_C_S1), H5Tclose, path, "copy string type");
+Handle utf8_string_type(const std::string& path) {
+  Handle type = make(H5Tcopy(H5T_C_S1), Kind::kDatatype, path, "copy string type");
   check(H5Tset_size(type.get(), H5T_VARIABLE), path, "set string size");
   check(H5Tset_cset(type.get(), H5T_CSET_UTF8), path, "set string encoding");
   return type;
@@ -208,55 +161,33 @@ Hid utf8_string_type(const std::string& path) {
 }  // namespace
 
 FieldFile FieldFile::create(MPI_Comm comm, const std::string& path, const Box& box) {
-  quiet_hdf5();
+  hdf5::silence_errors();
   check_box(comm, box);
-  Hid fapl = file_access(comm, path);
-  const hid_t file = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get());
-  if (file < 0) fail(path, "create file");
-  return FieldFile(path, box, file);
+  const Handle fapl = file_access(comm, path);
+  return FieldFile(path, box, hdf5::create_file(path, fapl.get(), "create file"));
 }
 
 FieldFile FieldFile::open(MPI_Comm comm, const std::string& path, const Box& box) {
-  quiet_hdf5();
+  hdf5::silence_errors();
   check_box(comm, box);
-  Hid fapl = file_access(comm, path);
-  const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, fapl.get());
-  if (file < 0) fail(path, "open file for reading");
-  return FieldFile(path, box, file);
-}
-
-FieldFile::~FieldFile() {
-  if (file_ >= 0) H5Fclose(file_);
-}
-
-FieldFile::FieldFile(FieldFile&& other) noexcept
-    : path_(std::move(other.path_)), box_(other.box_), file_(std::exchange(other.file_, -1)) {}
-
-FieldFile& FieldFile::operator=(FieldFile&& other) noexcept {
-  if (this != &other) {
-    if (file_ >= 0) H5Fclose(file_);
-    path_ = std::move(other.path_);
-    box_ = other.box_;
-    file_ = std::exchange(other.file_, -1);
-  }
-  return *this;
+  const Handle fapl = file_access(comm, path);
+  return FieldFile(path, box, hdf5::open_file(path, H5F_ACC_RDONLY, fapl.get(), "open file for reading"));
 }
 
 void FieldFile::close() {
   require_open();
-  const herr_t status = H5Fclose(std::exchange(file_, -1));
-  check(status, path_, "close file");
+  check(file_.close(), path_, "close file");
 }
 
 void FieldFile::require_open() const {
-  if (file_ < 0) throw std::logic_error("FieldFile: file '" + path_ + "' is closed");
+  if (!file_.valid()) throw std::logic_error("FieldFile: file '" + path_ + "' is closed");
 }
 
 void FieldFile::write_scalar(const std::string& name, LocalField f) {
   require_open();
   check_stride(box_, f.row_stride, f.data);
   const std::vector<double> packed = pack(box_, f.data, f.row_stride);
-  write_packed(file_, path_, box_, name, 1, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, packed.data());
+  write_packed(file_.get(), path_, box_, name, 1, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, packed.data());
 }
 
 void FieldFile::write_vector2(const std::string& name, LocalField x, LocalField y) {
@@ -271,14 +202,14 @@ void FieldFile::write_vector2(const std::string& name, LocalField x, LocalField 
       out[1] = y.data[j * y.row_stride + i];
       out[2] = 0.0;
     }
-  write_packed(file_, path_, box_, name, 3, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, packed.data());
+  write_packed(file_.get(), path_, box_, name, 3, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, packed.data());
 }
 
 void FieldFile::write_int32(const std::string& name, const std::int32_t* data, std::ptrdiff_t row_stride) {
   require_open();
   check_stride(box_, row_stride, data);
   const std::vector<std::int32_t> packed = pack(box_, data, row_stride);
-  write_packed(file_, path_, box_, name, 1, H5T_STD_I32LE, H5T_NATIVE_INT32, packed.data());
+  write_packed(file_.get(), path_, box_, name, 1, H5T_STD_I32LE, H5T_NATIVE_INT32, packed.data());
 }
 
 void FieldFile::read_scalar(const std::string& name, LocalFieldMut f) const {
@@ -286,8 +217,8 @@ void FieldFile::read_scalar(const std::string& name, LocalFieldMut f) const {
   check_stride(box_, f.row_stride, f.data);
   const std::string what = "dataset '" + name + "'";
   if (!has_dataset(name)) throw IoError("HDF5 file '" + path_ + "': " + what + " not found");
-  Hid dset = make(H5Dopen2(file_, name.c_str(), H5P_DEFAULT), H5Dclose, path_, "open " + what);
-  Hid fspace = make(H5Dget_space(dset.get()), H5Sclose, path_, "get dataspace of " + what);
+  Handle dset = make(H5Dopen2(file_.get(), name.c_str(), H5P_DEFAULT), Kind::kDataset, path_, "open " + what);
+  Handle fspace = make(H5Dget_space(dset.get()), Kind::kDataspace, path_, "get dataspace of " + what);
   std::array<hsize_t, H5S_MAX_RANK> dims{};
   const int ndims = H5Sget_simple_extent_dims(fspace.get(), dims.data(), nullptr);
   if (ndims < 0) fail(path_, "get shape of " + what);
@@ -295,13 +226,13 @@ void FieldFile::read_scalar(const std::string& name, LocalFieldMut f) const {
     throw IoError("HDF5 file '" + path_ + "': " + what + " has shape " + shape_text(dims.data(), ndims) +
                   ", expected (" + std::to_string(box_.ny) + ", " + std::to_string(box_.nx) + ")");
   {
-    Hid type = make(H5Dget_type(dset.get()), H5Tclose, path_, "get type of " + what);
+    Handle type = make(H5Dget_type(dset.get()), Kind::kDatatype, path_, "get type of " + what);
     const H5T_class_t cls = H5Tget_class(type.get());
     if (cls != H5T_FLOAT && cls != H5T_INTEGER)
       throw IoError("HDF5 file '" + path_ + "': " + what + " is not numeric");
   }
-  Hid mspace = select_box(fspace.get(), box_, 1, path_);
-  Hid dxpl = collective_transfer(path_);
+  Handle mspace = select_box(fspace.get(), box_, 1, path_);
+  Handle dxpl = collective_transfer(path_);
   std::vector<double> packed(buffer_size(box_, 1));
   check(H5Dread(dset.get(), H5T_NATIVE_DOUBLE, mspace.get(), fspace.get(), dxpl.get(), packed.data()), path_,
         "read " + what);
@@ -317,9 +248,9 @@ bool FieldFile::has_dataset(const std::string& name) const {
     pos = name.find('/', pos + 1);
     const std::string prefix = name.substr(0, pos);
     if (!prefix.empty() && prefix != "/") {
-      const htri_t exists = H5Lexists(file_, prefix.c_str(), H5P_DEFAULT);
-      if (exists < 0) fail(path_, "look up '" + prefix + "'");
-      if (exists == 0) return false;
+      if (!hdf5::check_bool(H5Lexists(file_.get(), prefix.c_str(), H5P_DEFAULT), path_,
+                            "look up '" + prefix + "'"))
+        return false;
     }
     if (pos == std::string::npos) return true;
   }
@@ -327,26 +258,26 @@ bool FieldFile::has_dataset(const std::string& name) const {
 
 void FieldFile::set_attribute(const std::string& object, const std::string& name, double value) {
   require_open();
-  put_attribute(file_, path_, object, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &value);
+  put_attribute(file_.get(), path_, object, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &value);
 }
 
 void FieldFile::set_attribute(const std::string& object, const std::string& name, std::int64_t value) {
   require_open();
-  put_attribute(file_, path_, object, name, H5T_STD_I64LE, H5T_NATIVE_INT64, &value);
+  put_attribute(file_.get(), path_, object, name, H5T_STD_I64LE, H5T_NATIVE_INT64, &value);
 }
 
 void FieldFile::set_attribute(const std::string& object, const std::string& name, const std::string& value) {
   require_open();
   if (value.find('\0') != std::string::npos)
     throw std::invalid_argument("FieldFile: string attribute '" + name + "' contains a NUL character");
-  Hid type = utf8_string_type(path_);
+  Handle type = utf8_string_type(path_);
   const char* text = value.c_str();
-  put_attribute(file_, path_, object, name, type.get(), type.get(), &text);
+  put_attribute(file_.get(), path_, object, name, type.get(), type.get(), &text);
 }
 
 double FieldFile::attribute_real(const std::string& object, const std::string& name) const {
   require_open();
-  Hid attr = open_attribute(file_, path_, object, name);
+  Handle attr = open_attribute(file_.get(), path_, object, name);
   const H5T_class_t cls = attribute_class(attr.get(), path_);
   if (cls != H5T_FLOAT && cls != H5T_INTEGER)
     throw IoError("HDF5 file '" + path_ + "': attribute '" + name + "' of '" + object + "' is not a number");
@@ -357,7 +288,7 @@ double FieldFile::attribute_real(const std::string& object, const std::string& n
 
 std::int64_t FieldFile::attribute_int(const std::string& object, const std::string& name) const {
   require_open();
-  Hid attr = open_attribute(file_, path_, object, name);
+  Handle attr = open_attribute(file_.get(), path_, object, name);
   if (attribute_class(attr.get(), path_) != H5T_INTEGER)
     throw IoError("HDF5 file '" + path_ + "': attribute '" + name + "' of '" + object +
                   "' is not an integer");
@@ -369,14 +300,12 @@ std::int64_t FieldFile::attribute_int(const std::string& object, const std::stri
 std::string FieldFile::attribute_string(const std::string& object, const std::string& name) const {
   require_open();
   const std::string what = "attribute '" + name + "' of '" + object + "'";
-  Hid attr = open_attribute(file_, path_, object, name);
-  Hid ftype = make(H5Aget_type(attr.get()), H5Tclose, path_, "get type of " + what);
+  Handle attr = open_attribute(file_.get(), path_, object, name);
+  Handle ftype = make(H5Aget_type(attr.get()), Kind::kDatatype, path_, "get type of " + what);
   if (H5Tget_class(ftype.get()) != H5T_STRING)
     throw IoError("HDF5 file '" + path_ + "': " + what + " is not a string");
-  const htri_t variable = H5Tis_variable_str(ftype.get());
-  if (variable < 0) fail(path_, "inspect type of " + what);
-  if (variable > 0) {
-    Hid mtype = utf8_string_type(path_);
+  if (hdf5::check_bool(H5Tis_variable_str(ftype.get()), path_, "inspect type of " + what)) {
+    Handle mtype = utf8_string_type(path_);
     check(H5Tset_cset(mtype.get(), H5Tget_cset(ftype.get())), path_, "set string encoding");
     char* text = nullptr;
     check(H5Aread(attr.get(), mtype.get(), &text), path_, "read " + what);
@@ -392,9 +321,8 @@ std::string FieldFile::attribute_string(const std::string& object, const std::st
 
 bool FieldFile::has_attribute(const std::string& object, const std::string& name) const {
   require_open();
-  const htri_t exists = H5Aexists_by_name(file_, object.c_str(), name.c_str(), H5P_DEFAULT);
-  if (exists < 0) fail(path_, "look up attribute '" + name + "' of '" + object + "' (no such object?)");
-  return exists > 0;
+  return hdf5::check_bool(H5Aexists_by_name(file_.get(), object.c_str(), name.c_str(), H5P_DEFAULT), path_,
+                          "look up attribute '" + name + "' of '" + object + "' (no such object?)");
 }
 
 }  // namespace bplbm::io

@@ -7,6 +7,7 @@
 #include <cstring>
 
 #include "bplbm/core/error.hpp"
+#include "bplbm/core/text.hpp"
 
 namespace bplbm::io {
 namespace {
@@ -18,44 +19,6 @@ std::string json_number(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.17g", v);
   return buf;
-}
-
-std::string json_string(const std::string& s) {
-  std::string out = "\"";
-  for (const char c : s) {
-    switch (c) {
-      case '"':
-        out += "\\\"";
-        break;
-      case '\\':
-        out += "\\\\";
-        break;
-      case '\b':
-        out += "\\b";
-        break;
-      case '\f':
-        out += "\\f";
-        break;
-      case '\n':
-        out += "\\n";
-        break;
-      case '\r':
-        out += "\\r";
-        break;
-      case '\t':
-        out += "\\t";
-        break;
-      default:
-        if (static_cast<unsigned char>(c) < 0x20) {
-          char buf[8];
-          std::snprintf(buf, sizeof buf, "\\u%04x", static_cast<unsigned>(static_cast<unsigned char>(c)));
-          out += buf;
-        } else {
-          out += c;  // UTF-8 passes through unchanged
-        }
-    }
-  }
-  return out + "\"";
 }
 
 }  // namespace
@@ -106,13 +69,13 @@ std::string Summary::to_json() const {
   for (const auto& [key, value] : entries_) {
     out += first ? "\n  " : ",\n  ";
     first = false;
-    out += json_string(key) + ": ";
+    out += core::quote(key, core::TextSyntax::kJson) + ": ";
     if (const auto* d = std::get_if<double>(&value)) {
       out += json_number(*d);
     } else if (const auto* i = std::get_if<std::int64_t>(&value)) {
       out += std::to_string(*i);
     } else if (const auto* s = std::get_if<std::string>(&value)) {
-      out += json_string(*s);
+      out += core::quote(*s, core::TextSyntax::kJson);
     } else {
       out += std::get<bool>(value) ? "true" : "false";
     }

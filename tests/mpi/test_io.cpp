@@ -1,6 +1,8 @@
-// MPI tests of the io module: field files on several decompositions, N -> M rank reads, checkpoints, XDMF,
-// summary.json and series.csv. Run with mpirun at 1, 2, 3 or more ranks; only rank 0 prints GoogleTest
-// output (other ranks print their failures, tagged with the rank).
+// MPI tests of the io module: field files on several decompositions, N -> M rank reads, checkpoints and the
+// XDMF index of parallel field files. Run with mpirun at 1, 2, 3 or more ranks; only rank 0 prints
+// GoogleTest output (other ranks print their failures, tagged with the rank). The serial parts of the
+// module (summary.json, series.csv, XDMF text, serial HDF5 files) are tested in
+// tests/unit/test_io_serial.cpp.
 #include <gtest/gtest.h>
 #include <hdf5.h>
 #include <mpi.h>
@@ -23,8 +25,7 @@
 #include "bplbm/core/error.hpp"
 #include "bplbm/io/checkpoint.hpp"
 #include "bplbm/io/field_file.hpp"
-#include "bplbm/io/series.hpp"
-#include "bplbm/io/summary.hpp"
+#include "bplbm/io/hdf5.hpp"
 #include "bplbm/io/xdmf.hpp"
 
 namespace {
@@ -203,7 +204,7 @@ std::int64_t read_mismatches(MPI_Comm comm, const std::string& path, const Box& 
 
 /// Shape of dataset `name` in `path`, empty if the file or the dataset is missing.
 std::vector<hsize_t> dataset_shape(const std::string& path, const std::string& name) {
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  bplbm::io::hdf5::silence_errors();
   std::vector<hsize_t> shape;
   const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   if (file < 0) return shape;
@@ -637,76 +638,6 @@ TEST(Xdmf, IndexRefersToExistingDatasets) {
   XdmfSeries bad(sub + "/no/dir/f.xmf", kNx, kNy, 0.25);
   EXPECT_THROW(bad.add(0.0, "x.h5", fields), IoError);
   EXPECT_EQ(bad.size(), 0u);
-}
-
-// ---- summary.json and series.csv (serial) ----------------------------------------------------------------
-
-TEST(Summary, OrderedEscapedRoundTripNumbers) {
-  if (world_rank() != 0) return;
-  Summary s;
-  s.set("status", "done");
-  s.set("steps", std::int64_t{1000});
-  s.set("mass_drift", 0.1 + 0.2);
-  s.set("bad", std::nan(""));
-  s.set("inf", -HUGE_VAL);
-  s.set("text", std::string("a\"b\\c\nd\te\x01 \xc3\xa9"));
-  s.set("ranks", 3);
-  s.set("converged", true);
-  s.set("steps", std::int64_t{2000});  // keeps its place
-  EXPECT_TRUE(s.has("bad"));
-  EXPECT_FALSE(s.has("nope"));
-  const std::string expected =
-      "{\n  \"status\": \"done\",\n  \"steps\": 2000,\n  \"mass_drift\": 0.30000000000000004,\n"
-      "  \"bad\": null,\n  \"inf\": null,\n  \"text\": \"a\\\"b\\\\c\\nd\\te\\u0001 \xc3\xa9\",\n"
-      "  \"ranks\": 3,\n  \"converged\": true\n}\n";
-  EXPECT_EQ(s.to_json(), expected);
-  const std::string path = scratch("summary.json");
-  s.write(path);
-  EXPECT_EQ(slurp(path), expected);
-  EXPECT_FALSE(std::filesystem::exists(path + ".tmp"));
-  EXPECT_EQ(Summary().to_json(), "{}\n");
-  EXPECT_THROW(s.write(scratch("no/dir/summary.json")), IoError);
-}
-
-TEST(SeriesCsv, HeaderRowsAppendAndRestart) {
-  if (world_rank() != 0) return;
-  const std::string path = scratch("series.csv");
-  SeriesCsv csv;
-  EXPECT_FALSE(csv.is_open());
-  csv.open(path, {"t_s", "step", "ke"});
-  EXPECT_TRUE(csv.is_open());
-  csv.row({0.0, 0, 0.1});
-  EXPECT_EQ(slurp(path), "t_s,step,ke\n0,0,0.10000000000000001\n");  // flushed per row
-  csv.row({1e-3, 10, std::nan("")});
-  csv.row({2e-3, 20, HUGE_VAL});
-  EXPECT_THROW(csv.row({1.0}), std::logic_error);
-  csv.close();
-  const std::string three = "t_s,step,ke\n0,0,0.10000000000000001\n0.001,10,nan\n0.002,20,inf\n";
-  EXPECT_EQ(slurp(path), three);
-
-  SeriesCsv more;
-  more.open_append(path, {"t_s", "step", "ke"});
-  more.row({3e-3, 30, -1.5});
-  more.close();
-  EXPECT_EQ(slurp(path), three + "0.0030000000000000001,30,-1.5\n");
-  EXPECT_THROW(more.open_append(path, {"t_s", "step"}), IoError);
-  EXPECT_FALSE(more.is_open());
-
-  // A crash left a partial line; the restart from t = 1e-3 drops it and the later rows.
-  spit(path, three + "0.0030000000000000001,3");
-  more.open_append(path, {"t_s", "step", "ke"}, 1e-3);
-  more.row({2e-3, 20, 5});
-  more.close();
-  EXPECT_EQ(slurp(path), "t_s,step,ke\n0,0,0.10000000000000001\n0.001,10,nan\n0.002,20,5\n");
-
-  const std::string fresh = scratch("fresh.csv");
-  more.open_append(fresh, {"a,b", "c"});  // missing file: like open()
-  more.row({1, 2});
-  more.close();
-  EXPECT_EQ(slurp(fresh), "\"a,b\",c\n1,2\n");
-  EXPECT_THROW(more.open(scratch("no/dir/s.csv"), {"a"}), IoError);
-  SeriesCsv closed;
-  EXPECT_THROW(closed.row({}), std::logic_error);
 }
 
 /// Prints failures of non-root ranks (whose normal GoogleTest output is suppressed).

@@ -4,13 +4,13 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <functional>
 #include <string>
 #include <vector>
 
 #include "bplbm/core/config.hpp"
 #include "bplbm/core/error.hpp"
+#include "bplbm/core/text.hpp"
 
 namespace bplbm::core {
 namespace {
@@ -562,22 +562,18 @@ TEST(Config, SchemaChecks) {
       << md;
 }
 
-TEST(Config, LoadReadsFile) {
-  const std::string path = ::testing::TempDir() + "bplbm_test_config.cfg";
-  {
-    std::ofstream out(path, std::ios::binary);
-    out << "[domain]\nnx = 7\n" << kMinimal;
-  }
-  const Config cfg = Config::load(path, test_schema(), {});
-  EXPECT_EQ(cfg.integer("domain.nx"), 7);
-  EXPECT_EQ(cfg.where("domain.nx"), path + ":2");
-  EXPECT_EQ(cfg.filename(), path);
-  std::remove(path.c_str());
-}
-
-TEST(Config, LoadReportsIoError) {
-  EXPECT_THROW(Config::load("/nonexistent/dir/in.cfg", test_schema(), {}), IoError);
-  EXPECT_THROW(Config::load("/tmp", test_schema(), {}), IoError);
+// The one escaper behind the resolved configuration (TOML), summary.json (JSON) and the XDMF indexes (XML):
+// what each syntax reserves, and where JSON and TOML differ (\b \f, DEL, hex case).
+TEST(Text, EscapesEachSyntaxAsItsStandardAsks) {
+  const std::string s = "a\"b\\c\n\t\r\b\f\x01\x1f\x7f &<>' \xc3\xa9";
+  EXPECT_EQ(quote(s, TextSyntax::kJson), "\"a\\\"b\\\\c\\n\\t\\r\\b\\f\\u0001\\u001f\x7f &<>' \xc3\xa9\"");
+  EXPECT_EQ(quote(s, TextSyntax::kToml),
+            "\"a\\\"b\\\\c\\n\\t\\r\\u0008\\u000C\\u0001\\u001F\\u007F &<>' \xc3\xa9\"");
+  EXPECT_EQ(escape(s, TextSyntax::kXml), "a&quot;b\\c\n\t\r\b\f\x01\x1f\x7f &amp;&lt;&gt;&apos; \xc3\xa9");
+  EXPECT_EQ(xml_unescape(escape(s, TextSyntax::kXml)), s);
+  EXPECT_EQ(xml_unescape("&amp;lt; &unknown; & &quot"), "&lt; &unknown; & &quot");
+  EXPECT_EQ(quote("", TextSyntax::kToml), "\"\"");
+  EXPECT_EQ(escape(std::string(1, '\0'), TextSyntax::kJson), "\\u0000");
 }
 
 }  // namespace

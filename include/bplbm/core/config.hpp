@@ -1,5 +1,5 @@
-// Input configuration: a schema of known keys, and a TOML input file plus `--set` overrides validated
-// against it (SPEC §3). Every input problem is reported as one InputError that lists all diagnostics of a
+// Input configuration: a schema of known keys, and a TOML input file plus `--set` overrides validated against
+// it (inputs/README.md). Every input problem is reported as one InputError that lists all diagnostics of a
 // parse, one per line, each `FILE:LINE: key 'section.key': reason` (or `FILE:` without a line, or
 // `--set (argument N):` for command-line overrides).
 #pragma once
@@ -94,8 +94,6 @@ class Config {
   /// every problem.
   static Config parse(std::string_view text, const std::string& filename, const Schema& schema,
                       const std::vector<Override>& overrides);
-  /// Reads the file `path` and parses it like parse(); throws IoError if it cannot be read.
-  static Config load(const std::string& path, const Schema& schema, const std::vector<Override>& overrides);
 
   /// True if `key` was explicitly given (file or --set). Does not mark the key as used.
   bool given(std::string_view key) const;

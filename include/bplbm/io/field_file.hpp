@@ -9,6 +9,8 @@
 #include <string>
 #include <utility>
 
+#include "bplbm/io/hdf5.hpp"
+
 namespace bplbm::io {
 
 /// Global lattice size and the box this rank owns (x fastest). Cell (i, j) of the global lattice has centre
@@ -42,16 +44,16 @@ class FieldFile {
   /// Opens `path` read-only. A box with nx = ny = 0 on every rank opens a file for its attributes only.
   static FieldFile open(MPI_Comm comm, const std::string& path, const Box& box);
 
-  ~FieldFile();  // closes, ignoring errors; call close() to see them
-  FieldFile(FieldFile&& other) noexcept;
-  FieldFile& operator=(FieldFile&& other) noexcept;
+  ~FieldFile() = default;  // closes, ignoring errors; call close() to see them
+  FieldFile(FieldFile&& other) noexcept = default;
+  FieldFile& operator=(FieldFile&& other) noexcept = default;
   FieldFile(const FieldFile&) = delete;
   FieldFile& operator=(const FieldFile&) = delete;
 
   /// Closes the file now (flushes metadata); IoError on failure. Further calls other than the destructor,
   /// moves, is_open() and box() are errors (std::logic_error).
   void close();
-  bool is_open() const { return file_ >= 0; }
+  bool is_open() const { return file_.valid(); }
 
   /// Dataset shape (ny, nx), double. Creating an existing name is an IoError.
   void write_scalar(const std::string& name, LocalField f);
@@ -90,13 +92,13 @@ class FieldFile {
   const std::string& path() const { return path_; }
 
  private:
-  FieldFile(std::string path, const Box& box, std::int64_t file)
-      : path_(std::move(path)), box_(box), file_(file) {}
+  FieldFile(std::string path, const Box& box, hdf5::Handle file)
+      : path_(std::move(path)), box_(box), file_(std::move(file)) {}
   void require_open() const;
 
   std::string path_;
   Box box_{};
-  std::int64_t file_ = -1;  // hid_t
+  hdf5::Handle file_;
 };
 
 }  // namespace bplbm::io

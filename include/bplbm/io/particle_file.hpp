@@ -1,12 +1,13 @@
-// Particle and bond outputs of DEM scenes: one serial HDF5 file per output, written by one rank, and an
-// XDMF 3 temporal collection that ParaView draws as points (Polyvertex, the grains) and lines (Polyline,
-// the bonds). Not collective: the caller writes from one rank (replicated DEM: every rank holds the same
-// particles, rank 0 writes).
+// Particle and bond outputs of DEM scenes: one serial HDF5 file per output, written by one rank. Their XDMF
+// index, which ParaView draws as points and lines, is ParticleXdmfSeries (xdmf.hpp). Not collective: the
+// caller writes from one rank (replicated DEM: every rank holds the same particles, rank 0 writes).
 #pragma once
 
 #include <cstdint>
 #include <string>
 #include <vector>
+
+#include "bplbm/io/xdmf.hpp"
 
 namespace bplbm::io {
 
@@ -23,34 +24,12 @@ struct ParticleFrame {
   std::vector<std::int32_t> bond_state;
 };
 
-/// Writes `frame` to a new HDF5 file `path` (truncating) with datasets id (n), position (n, 3; z = 0),
-/// velocity (n, 3), angular_velocity (n), radius (n), force (n, 3), external_force (n, 3), and where m > 0 bond_pairs (m, 2,
-/// ids), bond_lines (m, 2, indices), bond_normal_force (m), bond_state (m), plus root attributes step and
-/// time_s. Units are attributes of the datasets. Throws core::IoError naming the path and operation.
+/// Writes `frame` to a new HDF5 file `path` (truncating) with datasets id (n), point_index (n, the row
+/// numbers), position (n, 3; z = 0), velocity (n, 3), angular_velocity (n), radius (n), force (n, 3),
+/// external_force (n, 3), and where m > 0 bond_pairs (m, 2, ids), bond_lines (m, 2, indices),
+/// bond_normal_force (m), bond_state (m), plus root attributes step and time_s. Units are attributes of the
+/// datasets. Throws core::IoError naming the path and operation.
 void write_particle_file(const std::string& path, const ParticleFrame& frame, std::int64_t step,
                          double time_s);
-
-/// XDMF index of particle files (grains as Polyvertex points, bonds as two-node Polylines). Rewritten
-/// atomically after every add().
-class ParticleXdmfSeries {
- public:
-  explicit ParticleXdmfSeries(std::string xmf_path) : path_(std::move(xmf_path)) {}
-  /// Adds one output (h5 file name relative to the .xmf's directory) with n particles and m bonds.
-  void add(double time_s, const std::string& h5_file, std::size_t particles, std::size_t bonds);
-  std::size_t size() const { return outputs_.size(); }
-  /// Reads the existing index (if any) and keeps its outputs up to max_time_s (a restart continues the
-  /// series). Returns how many were kept. Throws core::IoError for an index this class did not write.
-  std::size_t load_existing(double max_time_s);
-
- private:
-  struct Output {
-    double time_s;
-    std::string h5_file;
-    std::size_t particles, bonds;
-  };
-  std::string render() const;
-  std::string path_;
-  std::vector<Output> outputs_;
-};
 
 }  // namespace bplbm::io

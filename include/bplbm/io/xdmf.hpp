@@ -1,9 +1,12 @@
-// XDMF 3 temporal collection indexing the field files of a run (for ParaView / VisIt).
+// XDMF 3 indexes of a run's outputs (for ParaView / VisIt): temporal collections of the field files
+// (XdmfSeries) and of the particle files (ParticleXdmfSeries). Both are written by one XDMF writer and read
+// back, on a restart, by its reader (xdmf.cpp). Rank 0 only; not collective.
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace bplbm::io {
@@ -48,6 +51,31 @@ class XdmfSeries {
   std::string path_;
   std::int64_t nx_, ny_;
   double h_;
+  std::vector<Output> outputs_;
+};
+
+/// XDMF index of particle files (write_particle_file): the grains as Polyvertex points (collection
+/// "particles"), the bonds as two-node Polylines (collection "bonds", present once an output has bonds).
+/// Rewritten atomically after every add().
+class ParticleXdmfSeries {
+ public:
+  explicit ParticleXdmfSeries(std::string xmf_path) : path_(std::move(xmf_path)) {}
+  /// Adds one output (h5 file name relative to the .xmf's directory) with n particles and m bonds.
+  /// IoError on failure (the output is then not added).
+  void add(double time_s, const std::string& h5_file, std::size_t particles, std::size_t bonds);
+  std::size_t size() const { return outputs_.size(); }
+  /// Reads the existing index (if any) and keeps its outputs up to max_time_s (a restart continues the
+  /// series). Returns how many were kept. Throws core::IoError for an index this class did not write.
+  std::size_t load_existing(double max_time_s);
+
+ private:
+  struct Output {
+    double time_s;
+    std::string h5_file;
+    std::size_t particles, bonds;
+  };
+  std::string render() const;
+  std::string path_;
   std::vector<Output> outputs_;
 };
 

@@ -9,6 +9,7 @@
 
 #include "bplbm/dem/dem_system.hpp"
 #include "bplbm/io/particle_file.hpp"
+#include "bplbm/io/xdmf.hpp"
 
 namespace bplbm::run {
 
