@@ -7,14 +7,20 @@
 namespace bplbm::coupling {
 
 Weighting weighting_from_name(const std::string& name) {
-  if (name == "noble-torczynski") return Weighting::kNobleTorczynski;
-  if (name == "linear") return Weighting::kLinear;
-  throw std::invalid_argument("unknown coupling weighting '" + name + "'");
+  return core::value_of(kWeightings, name, "coupling weighting");
 }
+
+const char* weighting_name(Weighting w) { return core::name_of(kWeightings, w); }
+
+InteriorRule interior_rule_from_name(const std::string& name) {
+  return core::value_of(kInteriorRules, name, "interior rule");
+}
+
+const char* interior_rule_name(InteriorRule rule) { return core::name_of(kInteriorRules, rule); }
 
 double weight(Weighting w, double epsilon, double tau) {
   if (w == Weighting::kLinear) return epsilon;
-  const double t = tau - 0.5;  // Noble & Torczynski (1998), seed eq. 13
+  const double t = tau - 0.5;  // Noble & Torczynski (1998); Wang et al. (2019), with eq. 12
   return epsilon * t / ((1.0 - epsilon) + t);
 }
 

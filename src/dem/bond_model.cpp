@@ -4,18 +4,9 @@
 
 namespace bplbm::dem {
 
-BondLaw bond_law_from_name(const std::string& name) {
-  if (name == "linear-softening") return BondLaw::kLinearSoftening;
-  throw std::invalid_argument("unknown bond law '" + name + "' (known: linear-softening)");
-}
+BondLaw bond_law_from_name(const std::string& name) { return core::value_of(kBondLaws, name, "bond law"); }
 
-const char* bond_law_name(BondLaw law) {
-  switch (law) {
-    case BondLaw::kLinearSoftening:
-      return "linear-softening";
-  }
-  return "?";
-}
+const char* bond_law_name(BondLaw law) { return core::name_of(kBondLaws, law); }
 
 const char* bond_break_mode_name(BondBreakMode mode) {
   return mode == BondBreakMode::kTension ? "tension" : "shear";

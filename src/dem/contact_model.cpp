@@ -5,17 +5,10 @@
 namespace bplbm::dem {
 
 ContactLaw contact_law_from_name(const std::string& name) {
-  if (name == "linear-spring-dashpot") return ContactLaw::kLinearSpringDashpot;
-  throw std::invalid_argument("unknown contact law '" + name + "' (known: linear-spring-dashpot)");
+  return core::value_of(kContactLaws, name, "contact law");
 }
 
-const char* contact_law_name(ContactLaw law) {
-  switch (law) {
-    case ContactLaw::kLinearSpringDashpot:
-      return "linear-spring-dashpot";
-  }
-  return "?";
-}
+const char* contact_law_name(ContactLaw law) { return core::name_of(kContactLaws, law); }
 
 void ContactParams::validate() const {
   auto fail = [](const char* what) { throw std::invalid_argument(std::string("contact law: ") + what); };

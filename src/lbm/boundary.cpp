@@ -52,22 +52,15 @@ const char* side_name(Side side) {
   return "?";
 }
 
-const char* side_type_name(SideType type) {
-  switch (type) {
-    case SideType::kPeriodic:
-      return "periodic";
-    case SideType::kWall:
-      return "wall";
-    case SideType::kPressure:
-      return "pressure";
-    case SideType::kVelocity:
-      return "velocity";
-    case SideType::kParabolic:
-      return "parabolic";
-    case SideType::kOutflow:
-      return "outflow";
+const char* side_type_name(SideType type) { return core::name_of(kSideTypes, type); }
+
+std::string cell_type_legend() {
+  std::string legend;
+  for (const auto& row : kCellTypes) {
+    if (!legend.empty()) legend += ", ";
+    legend += std::to_string(static_cast<std::int32_t>(row.value)) + " " + row.help;
   }
-  return "?";
+  return legend;
 }
 
 BoundaryConditions::BoundaryConditions(const parallel::Decomposition& dec, const LocalGrid& g,
@@ -76,7 +69,7 @@ BoundaryConditions::BoundaryConditions(const parallel::Decomposition& dec, const
   const std::int64_t nx = dec.nx(), ny = dec.ny();
   const auto& box = dec.box();
   xm_ = g.xm;
-  cell_types_.assign(static_cast<std::size_t>(g.xm * g.ym), 0);
+  cell_types_.assign(static_cast<std::size_t>(g.xm * g.ym), static_cast<std::int32_t>(CellType::kFluid));
 
   auto spec = [&](Side s) -> const SideSpec& { return sides[static_cast<int>(s)]; };
   const bool px = spec(Side::kLeft).type == SideType::kPeriodic;
@@ -123,7 +116,7 @@ BoundaryConditions::BoundaryConditions(const parallel::Decomposition& dec, const
     for (std::int64_t i = 0; i < g.xm; ++i) {
       const std::int64_t gi = box.xs + i, gj = box.ys + j;
       const std::ptrdiff_t receiver = g.index(i, j);
-      std::int32_t type = 0;
+      CellType type = CellType::kFluid;
       for (int k = 1; k < d2q9::kQ; ++k) {
         const std::int64_t si = gi - d2q9::kEx[k], sj = gj - d2q9::kEy[k];
         const bool out_x = !px && (si < 0 || si >= nx);
@@ -139,13 +132,13 @@ BoundaryConditions::BoundaryConditions(const parallel::Decomposition& dec, const
           if (outflow) {
             const Frame f = frame(side);
             copies_.push_back({k, ghost, k, g.index(si - box.xs + f.nx, sj - box.ys + f.ny)});
-            type = 4;
+            type = CellType::kOutflow;
           }
         }
         if (!outflow) {
           // Half-way bounce-back: what left the receiver towards the wall comes back reversed.
           copies_.push_back({k, ghost, d2q9::kOpposite[k], receiver});
-          if (type == 0) type = 1;
+          if (type == CellType::kFluid) type = CellType::kNextToWall;
         }
       }
       // Zou–He nodes.
@@ -170,9 +163,9 @@ BoundaryConditions::BoundaryConditions(const parallel::Decomposition& dec, const
         }
         nodes_.push_back(node);
         node_velocity_.push_back({node.ux, node.uy});
-        type = node.given_density ? 2 : 3;
+        type = node.given_density ? CellType::kPressureNode : CellType::kVelocityNode;
       }
-      cell_types_[static_cast<std::size_t>(j * g.xm + i)] = type;
+      cell_types_[static_cast<std::size_t>(j * g.xm + i)] = static_cast<std::int32_t>(type);
     }
   }
   // The kernels take the nodes in one pass over the rows (NodeCursor): they must be in cell order.

@@ -18,14 +18,10 @@ ConstPlanes as_const(const Planes& p) {
 }  // namespace
 
 const char* collision_name(const CollisionModel& model) {
-  switch (model.index()) {
-    case 0:
-      return "bgk";
-    case 1:
-      return "trt";
-    default:
-      return "mrt";
-  }
+  static_assert(std::is_same_v<std::variant_alternative_t<0, CollisionModel>, Bgk> &&
+                std::is_same_v<std::variant_alternative_t<1, CollisionModel>, Trt> &&
+                std::is_same_v<std::variant_alternative_t<2, CollisionModel>, Mrt>);  // kCollisionOperators
+  return core::name_of(kCollisionOperators, static_cast<CollisionOperator>(model.index()));
 }
 
 Fluid::Fluid(const parallel::Decomposition& dec, const FluidParams& params, const SideSpecs& sides)
@@ -102,7 +98,7 @@ void Fluid::stream_collide() {
             const double ux = (jx + (kForced ? 0.5 * fx : 0.0)) / rho,
                          uy = (jy + (kForced ? 0.5 * fy : 0.0)) / rho;
             // A wholly solid cell (weights adding up to 1) gives the fluid collision no share: skip it
-            // (SPEC §7: no full collision in covered interiors; the result is the same bit for bit).
+            // (docs/model.md §5.1; the result is the same bit for bit).
             double total = 0.0;
             for (int s = 0; s < cell.slots; ++s) total += cell.slot[s].weight;
             if (total != 1.0) op.template collide<kForced>(fluid, fx, fy);

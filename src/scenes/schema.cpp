@@ -2,6 +2,14 @@
 
 #include <limits>
 #include <string>
+#include <vector>
+
+#include "bplbm/core/name_table.hpp"
+#include "bplbm/coupling/coverage.hpp"
+#include "bplbm/dem/bond_model.hpp"
+#include "bplbm/dem/contact_model.hpp"
+#include "bplbm/lbm/boundary.hpp"
+#include "bplbm/lbm/collision.hpp"
 
 namespace bplbm::scenes {
 namespace {
@@ -42,10 +50,265 @@ KeySpec real_list(std::string name, std::string unit, std::string doc, double mi
   return s;
 }
 
-/// Keys of DEM scenes (scene.type = "dem"), SPEC §5. Physics without a safe default has none: a dem scene
-/// that does not give it is rejected.
-void add_dem_keys(core::Schema& s) {
-  // [particles]
+/// {"none"} followed by `names` (a key whose "none" turns the model off).
+std::vector<std::string> with_none(std::vector<std::string> names) {
+  names.insert(names.begin(), "none");
+  return names;
+}
+
+/// Keys every fluid scene needs (DEM scenes have no lattice, so the schema cannot mark them required).
+KeySpec fluid_required(KeySpec k) {
+  k.doc += " (required in fluid scenes)";
+  return k;
+}
+
+/// [scene]: which kind of scene the file describes.
+void add_scene_keys(core::Schema& s) {
+  s.add(choice(
+      "scene.type",
+      "fluid: a lattice Boltzmann scene ([domain], [fluid], [boundary.*] ...); dem: particles only "
+      "([particles], [contact], [bond], [dem], [walls]; no fluid keys); coupled: a fluid scene with "
+      "moving particles ([particles], [contact], [bond], [dem] as in dem scenes, coupled both ways to "
+      "the lattice; the DEM's walls lie on the four sides (or walls.box inside the domain) whatever their "
+      "fluid type, which may be wall, pressure, velocity, parabolic or outflow but not periodic, with a gap "
+      "at coupling.outlet; [preparation] may consolidate the sample first; no [obstacles], no walls.cavity)",
+      "\"fluid\"", {"fluid", "dem", "coupled"}));
+}
+
+/// [domain]: the lattice.
+void add_domain_keys(core::Schema& s) {
+  s.add(fluid_required(integer("domain.nx", "cells",
+                               "lattice cells along x (the physical size is kept: h = length_x / nx)", "", 2,
+                               1e6)));
+  s.add(fluid_required(integer("domain.ny", "cells",
+                               "lattice cells along y; length_x / nx must equal length_y / ny", "", 2, 1e6)));
+  s.add(fluid_required(
+      real("domain.length_x", "m", "physical length of the domain along x", "", 0, kInf, true)));
+  s.add(fluid_required(
+      real("domain.length_y", "m", "physical length of the domain along y", "", 0, kInf, true)));
+}
+
+/// [fluid] and [time]: the fluid and its collision operator, the lattice time step.
+void add_fluid_keys(core::Schema& s) {
+  // [fluid]
+  s.add(real("fluid.density", "kg/m^3", "reference fluid density rho_0", "1000.0", 0, kInf, true));
+  s.add(fluid_required(real("fluid.viscosity", "m^2/s", "kinematic viscosity nu", "", 0, kInf, true)));
+  s.add(choice("fluid.collision", "collision operator: " + core::describe(lbm::kCollisionOperators),
+               "\"trt\"", core::names_of(lbm::kCollisionOperators)));
+  s.add(
+      real("fluid.tau", "-",
+           "relaxation time (sets dt = (tau - 1/2) h^2 / (3 nu)); give exactly one of fluid.tau and time.dt",
+           "", 0.5, 100.0, true));
+  s.add(real("fluid.trt_magic", "-",
+             "TRT/MRT magic parameter Lambda = (tau+ - 1/2)(tau- - 1/2); 3/16 puts walls exactly half-way, "
+             "1/4 is the most stable",
+             "0.1875", 0, 100.0, true));
+  s.add(real("fluid.mrt_s_e", "-", "MRT relaxation rate of the energy moment e", "1.64", 0, 2, true));
+  s.add(real("fluid.mrt_s_eps", "-", "MRT relaxation rate of the energy-square moment epsilon", "1.54", 0, 2,
+             true));
+  s.add(real(
+      "fluid.mrt_s_q", "-",
+      "MRT relaxation rate of the heat-flux moments q; default: from fluid.trt_magic as in TRT when that "
+      "is given, else 1.2 (stable as tau -> 1/2, where the magic rule drives s_q to 0)",
+      "", 0, 2, true));
+  s.add(real("fluid.acceleration_x", "m/s^2", "body acceleration (Guo forcing) along x", "0.0", -kInf, kInf));
+  s.add(real("fluid.acceleration_y", "m/s^2", "body acceleration (Guo forcing) along y", "0.0", -kInf, kInf));
+
+  // [time]
+  s.add(real("time.dt", "s", "LBM time step (sets tau = 1/2 + 3 nu dt / h^2); alternative to fluid.tau", "",
+             0, kInf, true));
+}
+
+/// [run] and [output]: when the run ends, checks and what is written.
+void add_run_keys(core::Schema& s) {
+  // [run]
+  s.add(integer("run.steps", "steps",
+                "the step at which the run ends, counted from t = 0 (also after a restart); alternative to "
+                "run.end_time",
+                "", 0, 1e12));
+  s.add(real("run.end_time", "s", "physical end time; the run ends at the first step with t >= end_time", "",
+             0, kInf));
+  s.add(integer("run.check_interval", "steps", "steps between stability checks, progress and series rows",
+                "100", 1, 1e9));
+  s.add(real("run.max_lattice_velocity", "-", "stability guard: largest |u| in lattice units before exit 3",
+             "0.3", 0, 1.0, true));
+  s.add(real("run.progress_interval", "s", "wall-clock seconds between progress lines (0: every check)",
+             "10.0", 0, kInf));
+
+  // [output]
+  KeySpec dir{"output.dir", KeyType::kString, "", "output directory (created if missing)", ""};
+  dir.required = true;
+  s.add(dir);
+  s.add(integer("output.interval", "steps", "steps between field outputs (HDF5 + XDMF); 0 = none", "0", 0,
+                1e12));
+  s.add(integer("output.checkpoint_interval", "steps",
+                "steps between checkpoints OUTPUT_DIR/checkpoint-<step>.h5; 0 = none", "0", 0, 1e12));
+  s.add(KeySpec{"output.final", KeyType::kBoolean, "", "write the fields of the final step", "true"});
+}
+
+/// [boundary.<side>] and the boundary schedules.
+void add_boundary_keys(core::Schema& s) {
+  for (const char* side : {"left", "right", "bottom", "top"}) {
+    const std::string p = std::string("boundary.") + side + ".";
+    s.add(fluid_required(
+        choice(p + "type", "boundary type of this side", "", core::names_of(lbm::kSideTypes))));
+    s.add(real(p + "pressure", "Pa", "pressure (gauge, relative to rho_0 c_s^2) of a pressure side", "",
+               -kInf, kInf));
+    s.add(real_list(p + "pressure_schedule", "Pa",
+                    "pressure side: gauge pressures held one after the other, each for "
+                    "boundary.schedule_interval (stage k from t = k interval; the last is kept to the end); "
+                    "replaces pressure"));
+    s.add(choice(p + "pressure_scheme", "pressure side: " + core::describe(lbm::kPressureSchemes, " or "),
+                 "\"zou-he\"", core::names_of(lbm::kPressureSchemes)));
+    s.add(real(p + "velocity_x", "m/s", "x velocity of a velocity side", "", -kInf, kInf));
+    s.add(real(p + "velocity_y", "m/s", "y velocity of a velocity side", "", -kInf, kInf));
+    s.add(real(p + "velocity_max", "m/s", "peak inflow speed of a parabolic side", "", -kInf, kInf));
+    s.add(real(p + "from", "m",
+               "start of the open segment along the side (x for bottom/top, y for left/right); "
+               "the rest of the side is a wall",
+               "", 0, kInf));
+    s.add(real(p + "to", "m", "end of the open segment along the side", "", 0, kInf));
+  }
+
+  s.add(real("boundary.schedule_ramp", "s",
+             "pressure schedules: each change (also the first stage, from gauge 0) is made linearly over "
+             "this time from the stage's start instead of at once; a step change launches a pressure front "
+             "that loads grains far more than the steady flow (0: at once)",
+             "0.0", 0, kInf));
+  s.add(real("boundary.schedule_interval", "s", "duration of each stage of the pressure schedules", "", 0,
+             kInf, true));
+  s.add(real(
+      "boundary.ramp_time", "s",
+      "velocity and parabolic sides start from rest and reach their velocity after this time, as "
+      "(1 - cos(pi t / ramp_time)) / 2 (0: from the first step); a gentle start excites fewer sound waves",
+      "0.0", 0, kInf));
+}
+
+/// [sponge]: an absorbing layer along one side.
+void add_sponge_keys(core::Schema& s) {
+  s.add(choice("sponge.side", "side along which an absorbing layer lies (none: no layer)", "\"none\"",
+               {"none", "left", "right", "bottom", "top"}));
+  s.add(real("sponge.length", "m", "width of the absorbing layer", "", 0, kInf, true));
+  s.add(
+      real("sponge.strength", "-",
+           "relaxation towards the far-field equilibrium per step at the side; it grows as the square of the "
+           "distance into the layer from 0 at its inner edge",
+           "0.05", 0, 1, true));
+  s.add(real("sponge.velocity_x", "m/s", "far-field x velocity the layer relaxes to", "", -kInf, kInf));
+  s.add(real("sponge.velocity_y", "m/s", "far-field y velocity the layer relaxes to", "", -kInf, kInf));
+  s.add(real("sponge.pressure", "Pa", "far-field gauge pressure the layer relaxes to", "0.0", -kInf, kInf));
+}
+
+/// [initial]: the initial state of the fluid.
+void add_initial_keys(core::Schema& s) {
+  s.add(choice("initial.type",
+               "initial state: rest, uniform (velocity_x/y), taylor-green (vortex of "
+               "amplitude velocity), pulse (Gaussian pressure pulse), poiseuille (plane "
+               "Poiseuille profile along x of peak velocity between the bottom and top walls, with the "
+               "pressure gradient 8 mu u0 / H^2 that drives it, anchored at the right (else left) pressure "
+               "side; uniform pressure without one)",
+               "\"rest\"", {"rest", "uniform", "taylor-green", "pulse", "poiseuille"}));
+  s.add(real("initial.velocity_x", "m/s", "uniform: initial x velocity", "", -kInf, kInf));
+  s.add(real("initial.velocity_y", "m/s", "uniform: initial y velocity", "", -kInf, kInf));
+  s.add(real("initial.velocity", "m/s", "taylor-green: velocity amplitude u_0; poiseuille: peak velocity", "",
+             0, kInf, true));
+  s.add(real("initial.pressure", "Pa", "pulse: peak gauge pressure", "", -kInf, kInf));
+  s.add(real("initial.radius", "m", "pulse: Gaussian radius", "", 0, kInf, true));
+  s.add(real("initial.x", "m", "pulse: centre x", "", -kInf, kInf));
+  s.add(real("initial.y", "m", "pulse: centre y", "", -kInf, kInf));
+}
+
+/// [obstacles]: fixed discs the fluid sees through partially saturated cells.
+void add_obstacle_keys(core::Schema& s) {
+  for (const char* key : {"x", "y", "radius"}) {
+    KeySpec list{std::string("obstacles.") + key, KeyType::kRealList, "m",
+                 std::string("fixed discs: ") +
+                     (std::string(key) == "radius" ? "radii" : std::string(key) + " of the centres") +
+                     " (lists of equal length)",
+                 ""};
+    list.min = std::string(key) == "radius" ? 0.0 : -kInf;
+    list.min_exclusive = std::string(key) == "radius";
+    s.add(list);
+  }
+  for (const char* key : {"velocity_x", "velocity_y", "angular_velocity"}) {
+    const bool angular = std::string(key) == "angular_velocity";
+    s.add(KeySpec{std::string("obstacles.") + key, KeyType::kRealList, angular ? "rad/s" : "m/s",
+                  std::string("prescribed motion: constant ") + (angular ? "angular velocity" : key) +
+                      " of each disc (a list as long as obstacles.radius; not given: 0)",
+                  ""});
+  }
+  s.add(real(
+      "obstacles.grow_time", "s",
+      "the discs grow from nothing to their size over this time, as (1 - cos(pi t / grow_time)) / 2 of the "
+      "radius (0: present from the start); a gentle start excites fewer sound waves",
+      "0.0", 0, kInf));
+  s.add(real("obstacles.hydraulic_radius_ratio", "-", "the fluid sees a disc of radius ratio * radius", "1.0",
+             0, 1.0, true));
+}
+
+/// [coupling]: how the fluid sees solids.
+void add_coupling_keys(core::Schema& s) {
+  s.add(choice(
+      "coupling.weighting",
+      "solid weight B of a cell with solid fraction eps: " + core::describe(coupling::kWeightings, " or "),
+      "\"linear\"", core::names_of(coupling::kWeightings)));
+  s.add(real("coupling.hydraulic_radius_ratio", "-",
+             "coupled scenes: the fluid sees each particle as a disc of radius ratio * radius (Wang et "
+             "al. 2019: 0.85, so that packings leave pore channels open)",
+             "1.0", 0, 1.0, true));
+
+  s.add(real("coupling.cover_tolerance", "cells",
+             "coupled scenes: a particle keeps the solid fractions of its cells while its centre has moved "
+             "less than this (per axis) since they were computed (docs/model.md §5.6: no recomputation for "
+             "grains at "
+             "rest; the solid velocities are always current); 0: recomputed whenever it moves",
+             "0.0", 0, 1.0));
+  s.add(choice("coupling.interior",
+               "coupled scenes: the cells deep inside a particle (the cell and its 8 neighbours wholly "
+               "covered): " +
+                   core::describe(coupling::kInteriorRules, " or "),
+               "\"psm\"", core::names_of(coupling::kInteriorRules)));
+  s.add(choice("coupling.outlet",
+               "coupled scenes: a side whose open segment lets particles out (the well): the DEM wall of "
+               "that side has a gap there, and a particle whose hydraulic disc comes within 1.5 cells of the "
+               "segment is removed (counted by analysis wellbore as eroded); none: closed DEM walls",
+               "\"none\"", {"none", "left", "right", "bottom", "top"}));
+}
+
+/// [analysis]: the result computed at the end.
+void add_analysis_keys(core::Schema& s) {
+  s.add(choice(
+      "analysis.type",
+      "result computed at the end: none; poiseuille (body-force channel, summary error_linf_rel); "
+      "channel (pressure-driven, error_linf_rel); taylor-green (error_l2_rel); cylinder (obstacle 0: "
+      "cd, cl, delta_p, recirculation_length); dem scenes: dem-collision (particles 0 and 1 collide once: "
+      "restitution, damping_ratio, contact_time_s and their expected values), bond-tension (the bond "
+      "0-1 pulled apart: peak_force_n, critical_bond_force_n, break_separation_m, delta2_m); coupled "
+      "scenes: settling (particle 0: re_max = max rho_s |v| D / mu over every step, re_max_fluid_density "
+      "= the same with rho_f, terminal_velocity_m_s = |v| there, time_re_max_s; the trajectory x, y, vx, "
+      "vy, omega, re and fluid force in series.csv); wellbore (sand production, docs/model.md §7.4: "
+      "erosion_ratio = "
+      "mass of the particles whose centre entered analysis.cavity or that left through coupling.outlet "
+      "/ initial formation mass, broken_bonds, first_break_time_s, fluid speed at analysis.probe_a and "
+      "probe_b, pressure_difference_pa = left - right pressure)",
+      "\"none\"",
+      {"none", "poiseuille", "channel", "taylor-green", "cylinder", "dem-collision", "bond-tension",
+       "settling", "wellbore"}));
+  s.add(real("analysis.reference_velocity", "m/s", "cylinder: velocity U in cd = 2 F_x / (rho U^2 D)", "", 0,
+             kInf, true));
+  s.add(real("analysis.probe_front_x", "m", "cylinder: front pressure probe x (delta_p = p_front - p_back)",
+             "", -kInf, kInf));
+  s.add(real("analysis.probe_front_y", "m", "cylinder: front pressure probe y", "", -kInf, kInf));
+  s.add(real("analysis.probe_back_x", "m", "cylinder: back pressure probe x", "", -kInf, kInf));
+  s.add(real("analysis.probe_back_y", "m", "cylinder: back pressure probe y", "", -kInf, kInf));
+  s.add(real_list("analysis.cavity", "m",
+                  "wellbore: [x, y, R] of the initial cavity: a particle whose centre enters it is eroded"));
+  s.add(real_list("analysis.probe_a", "m", "wellbore: [x, y] of probe A (in the cavity, on the axis)"));
+  s.add(real_list("analysis.probe_b", "m", "wellbore: [x, y] of probe B (at the cavity wall, on the axis)"));
+}
+
+/// [particles] of DEM and coupled scenes: where the discs come from.
+void add_particle_keys(core::Schema& s) {
   s.add(choice(
       "particles.generator",
       "dem: where the discs come from: list (particles.x, y, radius ...) or hex-lattice (a jittered "
@@ -101,11 +364,14 @@ void add_dem_keys(core::Schema& s) {
       "residual overlap so that pressed pairs just touch (the bonds' rest state) and the sample starts "
       "free of stress",
       "2000", 0, 1e9));
+}
 
-  // [preparation]
+/// [preparation]: consolidating a generated sample before the run.
+void add_preparation_keys(core::Schema& s) {
   s.add(choice(
       "preparation.type",
-      "hex-lattice: none, or consolidate (SPEC §6.4: radius expansion to preparation.confining_stress with "
+      "hex-lattice: none, or consolidate (following Wang et al. 2019, §4: radius expansion to "
+      "preparation.confining_stress with "
       "the cavity particles.hole held open by a circular constraint, walls fixed; then bonding (bond.*); "
       "the constraint shrinks to nothing over shrink_time; the sample settles over settle_time without "
       "it). The prepared sample is written to preparation.sample_file and the run starts from it at t = 0",
@@ -124,12 +390,14 @@ void add_dem_keys(core::Schema& s) {
              "consolidate: the constraint's radius goes linearly from particles.hole's radius to 0 over this "
              "time, after bonding",
              "", 0, kInf));
-  s.add(choice("preparation.bond_after",
-               "consolidate: when the bonds are made: consolidation (SPEC §6.4's order: bonded under stress, "
-               "then the constraint is released) or settling (at the end, on the released sample). With the "
-               "seed's bonds (F_bn / K_n^b = 0.25 um) nearly every bond made under stress breaks while the "
-               "sample unloads; see docs/wellbore.md",
-               "\"consolidation\"", {"consolidation", "settling"}));
+  s.add(choice(
+      "preparation.bond_after",
+      "consolidate: when the bonds are made: consolidation (the order of Wang et al. 2019: bonded under "
+      "stress, then the constraint is released) or settling (at the end, on the released sample). With the "
+      "bonds of "
+      "Wang et al. 2019 (F_bn / K_n^b = 0.25 um) nearly every bond made under stress breaks while "
+      "the sample unloads; see docs/wellbore.md",
+      "\"consolidation\"", {"consolidation", "settling"}));
   s.add(real("preparation.settle_time", "s", "consolidate: settling without the constraint at the end", "", 0,
              kInf));
   {
@@ -140,16 +408,20 @@ void add_dem_keys(core::Schema& s) {
                  "\"\""};
     s.add(file);
   }
+}
 
-  // [contact]
-  s.add(choice("contact.model", "dem: contact law of unbonded pairs and particle-wall contacts (SPEC §5.2)",
-               "", {"linear-spring-dashpot"}));
-  s.add(real("contact.k_n", "N/m", "normal stiffness k_n (seed: 5e7)", "", 0, kInf, true));
-  s.add(real("contact.k_t", "N/m", "tangential stiffness k_t (seed: 5e7)", "", 0, kInf));
-  s.add(real("contact.damping_ratio", "-", "normal damping ratio xi: c_n = 2 xi sqrt(m* k_n) (seed: 0.5)", "",
-             0, 0.999999));
-  s.add(real("contact.friction", "-", "Coulomb friction coefficient mu: |F_t| <= mu F_n (seed: 0.1)", "", 0,
-             kInf));
+/// [contact]: the contact law of unbonded pairs and walls.
+void add_contact_keys(core::Schema& s) {
+  s.add(choice(
+      "contact.model",
+      "dem: contact law of unbonded pairs and particle-wall contacts: " + core::describe(dem::kContactLaws),
+      "", core::names_of(dem::kContactLaws)));
+  s.add(real("contact.k_n", "N/m", "normal stiffness k_n (Wang et al. 2019: 5e7)", "", 0, kInf, true));
+  s.add(real("contact.k_t", "N/m", "tangential stiffness k_t (Wang et al. 2019: 5e7)", "", 0, kInf));
+  s.add(real("contact.damping_ratio", "-",
+             "normal damping ratio xi: c_n = 2 xi sqrt(m* k_n) (Wang et al. 2019: 0.5)", "", 0, 0.999999));
+  s.add(real("contact.friction", "-",
+             "Coulomb friction coefficient mu: |F_t| <= mu F_n (Wang et al. 2019: 0.1)", "", 0, kInf));
   s.add(KeySpec{
       "contact.no_tension", KeyType::kBoolean, "",
       "false: the linear spring-dashpot oscillator, whose normal force may pull briefly at the end of a "
@@ -158,40 +430,47 @@ void add_dem_keys(core::Schema& s) {
       "when the force vanishes and the restitution is higher (about 0.30 instead of 0.16 at xi = 0.5; "
       "Schwager & Poeschel 2007)",
       "false"});
+}
 
-  // [bond]
-  s.add(
-      choice("bond.model",
-             "bond law of the cement (SPEC §5.3, seed eqs. 6-7): none, or linear-softening (bonds created at "
-             "the start between pairs closer than r_a + r_b + bond.tolerance)",
-             "\"none\"", {"none", "linear-softening"}));
-  s.add(real("bond.k_n", "N/m", "normal bond stiffness K_n^b (seed: 2e7)", "", 0, kInf, true));
-  s.add(real("bond.k_t", "N/m", "tangential bond stiffness K_t^b (seed: 2e7)", "", 0, kInf));
+/// [bond]: the bond law of the cement.
+void add_bond_keys(core::Schema& s) {
+  s.add(choice("bond.model",
+               "bond law of the cement: none (no bonds), or " + core::describe(dem::kBondLaws, ", or ") +
+                   "; bonds are created at the start between pairs closer than r_a + r_b + bond.tolerance",
+               "\"none\"", with_none(core::names_of(dem::kBondLaws))));
+  s.add(real("bond.k_n", "N/m", "normal bond stiffness K_n^b (Wang et al. 2019: 2e7)", "", 0, kInf, true));
+  s.add(real("bond.k_t", "N/m", "tangential bond stiffness K_t^b (Wang et al. 2019: 2e7)", "", 0, kInf));
   s.add(real("bond.tensile_strength", "N",
-             "critical normal bond force F_bn (seed: 5): delta_1 = -F_bn / K_n^b", "", 0, kInf, true));
+             "critical normal bond force F_bn (Wang et al. 2019: 5): delta_1 = -F_bn / K_n^b", "", 0, kInf,
+             true));
   s.add(real(
       "bond.shear_strength", "N",
       "critical shear force F_bt: the bond breaks in shear when K_t^b |s| > F_bt + bond.shear_friction x "
-      "max(0, F_n^b) (the seed's mu F_n^b alone is ill-defined in tension); not given: F_bn",
+      "max(0, F_n^b) (the mu F_n^b of Wang et al. 2019 alone is ill-defined in tension); not given: F_bn",
       "", 0, kInf, true));
   s.add(real("bond.shear_friction", "-",
              "mu_b: a compressed bond's shear strength grows by mu_b times its elastic normal force (the "
-             "seed's eq. 7 cap mu F_n^b, in compression); 0: the shear strength is F_bt alone",
+             "cap mu F_n^b of Wang et al. 2019, eq. 7, in compression); 0: the shear strength is F_bt alone",
              "0.0", 0, kInf));
   s.add(real("bond.softening_ratio", "-",
              "delta_2 / delta_1: the bond softens linearly from delta_1 and breaks at "
              "delta_2 (1: brittle)",
              "2.0", 1.0, kInf));
-  s.add(real("bond.damping_ratio", "-", "normal bond dashpot 2 xi sqrt(m* K_n^b) (seed: 0.5)", "", 0, kInf));
+  s.add(real("bond.damping_ratio", "-", "normal bond dashpot 2 xi sqrt(m* K_n^b) (Wang et al. 2019: 0.5)", "",
+             0, kInf));
   s.add(choice(
       "bond.rest_state",
-      "touching: a bond carries no force when its pair just touches (the seed's; a pair bonded across a "
-      "gap wider than |delta_2| = softening_ratio F_bn / K_n^b breaks at once); initial: when the pair "
-      "is as it was at bond creation (LAMMPS BPM's choice; a generated sample starts free of stress)",
+      "touching: a bond carries no force when its pair just touches (as in Wang et al. 2019; a pair "
+      "bonded across a gap wider than |delta_2| = softening_ratio F_bn / K_n^b breaks at once); initial: "
+      "when the pair is as it was at bond creation (LAMMPS BPM's choice; a generated sample starts free of "
+      "stress)",
       "\"touching\"", {"touching", "initial"}));
   s.add(real("bond.tolerance", "m",
              "bond every pair whose gap |x_b - x_a| - r_a - r_b is below this at the start", "", 0, kInf));
+}
 
+/// [dem] and [walls]: the DEM time step, damping, gravity and walls.
+void add_dem_keys(core::Schema& s) {
   // [dem]
   s.add(real("dem.depth", "m", "disc thickness: masses are rho_s pi r^2 depth, forces per this depth", "1.0",
              0, kInf, true));
@@ -201,8 +480,8 @@ void add_dem_keys(core::Schema& s) {
            "dt_lbm / n_sub, n_sub a whole number of sub-steps per lattice step, that does not exceed it)",
            "", 0, kInf, true));
   s.add(real("dem.time_step_safety", "-",
-             "dt = safety x 2 sqrt(m_min / k_max), k_max over the contact and bond stiffnesses (SPEC §5.1: "
-             "0.1-0.2)",
+             "dt = safety x 2 sqrt(m_min / k_max), k_max over the contact and bond stiffnesses "
+             "(0.1-0.2; above 0.2 the start-up warns; docs/model.md §6.9)",
              "0.1", 0, 1, true));
   s.add(real("dem.damping", "N s/m", "global (background) damping c: force -c v on every free disc", "0.0", 0,
              kInf));
@@ -211,7 +490,7 @@ void add_dem_keys(core::Schema& s) {
   s.add(real(
       "dem.gravity_x", "m/s^2",
       "gravity g along x (dem scenes: no buoyancy; coupled scenes: the discs feel (1 - rho_f / rho_s) g, "
-      "as the lattice carries no hydrostatic gradient, SPEC §5.1)",
+      "as the lattice carries no hydrostatic gradient)",
       "0.0", -kInf, kInf));
   s.add(real("dem.gravity_y", "m/s^2", "gravity g along y (e.g. -9.81; buoyancy as dem.gravity_x)", "0.0",
              -kInf, kInf));
@@ -221,8 +500,8 @@ void add_dem_keys(core::Schema& s) {
            "half of it)",
            "0.2", 0, 10, true));
   s.add(real("dem.max_overlap", "-",
-             "stability guard: largest overlap / smaller radius before exit 3 (SPEC §5.5)", "0.3", 0, 1,
-             true));
+             "stability guard: largest overlap / smaller radius before exit 3 (docs/model.md §8)", "0.3", 0,
+             1, true));
 
   // [walls]
   s.add(real_list("walls.box", "m",
@@ -239,243 +518,24 @@ void add_dem_keys(core::Schema& s) {
                 "it stays"));
 }
 
+/// Every key, section by section; the order is that of inputs/README.md. Physics without a safe default has
+/// none: a scene that needs it and does not give it is rejected.
 core::Schema build() {
   core::Schema s;
-  // [scene]
-  s.add(choice(
-      "scene.type",
-      "fluid: a lattice Boltzmann scene ([domain], [fluid], [boundary.*] ...); dem: particles only "
-      "([particles], [contact], [bond], [dem], [walls]; no fluid keys); coupled: a fluid scene with "
-      "moving particles ([particles], [contact], [bond], [dem] as in dem scenes, coupled both ways to "
-      "the lattice; the DEM's walls lie on the four sides (or walls.box inside the domain) whatever their "
-      "fluid type, which may be wall, pressure, velocity, parabolic or outflow but not periodic, with a gap "
-      "at coupling.outlet; [preparation] may consolidate the sample first; no [obstacles], no walls.cavity)",
-      "\"fluid\"", {"fluid", "dem", "coupled"}));
-
-  // [domain]
-  // Keys every fluid scene needs (DEM scenes have no lattice, so the schema cannot mark them required).
-  auto fluid_required = [](KeySpec k) {
-    k.doc += " (required in fluid scenes)";
-    return k;
-  };
-  s.add(fluid_required(integer("domain.nx", "cells",
-                               "lattice cells along x (the physical size is kept: h = length_x / nx)", "", 2,
-                               1e6)));
-  s.add(fluid_required(integer("domain.ny", "cells",
-                               "lattice cells along y; length_x / nx must equal length_y / ny", "", 2, 1e6)));
-  s.add(fluid_required(
-      real("domain.length_x", "m", "physical length of the domain along x", "", 0, kInf, true)));
-  s.add(fluid_required(
-      real("domain.length_y", "m", "physical length of the domain along y", "", 0, kInf, true)));
-
-  // [fluid]
-  s.add(real("fluid.density", "kg/m^3", "reference fluid density rho_0", "1000.0", 0, kInf, true));
-  s.add(fluid_required(real("fluid.viscosity", "m^2/s", "kinematic viscosity nu", "", 0, kInf, true)));
-  s.add(choice("fluid.collision",
-               "collision operator: bgk (Bhatnagar-Gross-Krook), trt (two relaxation times), "
-               "mrt (Lallemand & Luo 2000)",
-               "\"trt\"", {"bgk", "trt", "mrt"}));
-  s.add(
-      real("fluid.tau", "-",
-           "relaxation time (sets dt = (tau - 1/2) h^2 / (3 nu)); give exactly one of fluid.tau and time.dt",
-           "", 0.5, 100.0, true));
-  s.add(real("fluid.trt_magic", "-",
-             "TRT/MRT magic parameter Lambda = (tau+ - 1/2)(tau- - 1/2); 3/16 puts walls exactly half-way, "
-             "1/4 is the most stable",
-             "0.1875", 0, 100.0, true));
-  s.add(real("fluid.mrt_s_e", "-", "MRT relaxation rate of the energy moment e", "1.64", 0, 2, true));
-  s.add(real("fluid.mrt_s_eps", "-", "MRT relaxation rate of the energy-square moment epsilon", "1.54", 0, 2,
-             true));
-  s.add(real(
-      "fluid.mrt_s_q", "-",
-      "MRT relaxation rate of the heat-flux moments q; default: from fluid.trt_magic as in TRT when that "
-      "is given, else 1.2 (stable as tau -> 1/2, where the magic rule drives s_q to 0)",
-      "", 0, 2, true));
-  s.add(real("fluid.acceleration_x", "m/s^2", "body acceleration (Guo forcing) along x", "0.0", -kInf, kInf));
-  s.add(real("fluid.acceleration_y", "m/s^2", "body acceleration (Guo forcing) along y", "0.0", -kInf, kInf));
-
-  // [time]
-  s.add(real("time.dt", "s", "LBM time step (sets tau = 1/2 + 3 nu dt / h^2); alternative to fluid.tau", "",
-             0, kInf, true));
-
-  // [run]
-  s.add(integer("run.steps", "steps",
-                "the step at which the run ends, counted from t = 0 (also after a restart); alternative to "
-                "run.end_time",
-                "", 0, 1e12));
-  s.add(real("run.end_time", "s", "physical end time; the run ends at the first step with t >= end_time", "",
-             0, kInf));
-  s.add(integer("run.check_interval", "steps", "steps between stability checks, progress and series rows",
-                "100", 1, 1e9));
-  s.add(real("run.max_lattice_velocity", "-", "stability guard: largest |u| in lattice units before exit 3",
-             "0.3", 0, 1.0, true));
-  s.add(real("run.progress_interval", "s", "wall-clock seconds between progress lines (0: every check)",
-             "10.0", 0, kInf));
-
-  // [output]
-  KeySpec dir{"output.dir", KeyType::kString, "", "output directory (created if missing)", ""};
-  dir.required = true;
-  s.add(dir);
-  s.add(integer("output.interval", "steps", "steps between field outputs (HDF5 + XDMF); 0 = none", "0", 0,
-                1e12));
-  s.add(integer("output.checkpoint_interval", "steps",
-                "steps between checkpoints OUTPUT_DIR/checkpoint-<step>.h5; 0 = none", "0", 0, 1e12));
-  s.add(KeySpec{"output.final", KeyType::kBoolean, "", "write the fields of the final step", "true"});
-
-  // [boundary.<side>]
-  for (const char* side : {"left", "right", "bottom", "top"}) {
-    const std::string p = std::string("boundary.") + side + ".";
-    s.add(fluid_required(choice(p + "type", "boundary type of this side", "",
-                                {"periodic", "wall", "pressure", "velocity", "parabolic", "outflow"})));
-    s.add(real(p + "pressure", "Pa", "pressure (gauge, relative to rho_0 c_s^2) of a pressure side", "",
-               -kInf, kInf));
-    s.add(real_list(p + "pressure_schedule", "Pa",
-                    "pressure side: gauge pressures held one after the other, each for "
-                    "boundary.schedule_interval (stage k from t = k interval; the last is kept to the end); "
-                    "replaces pressure"));
-    s.add(
-        choice(p + "pressure_scheme",
-               "pressure side: zou-he (Zou & He 1997: the unknown populations from the known ones, "
-               "exact density) or equilibrium (the node is set to the equilibrium of the prescribed density "
-               "and its Zou-He normal velocity every step: more dissipative, stable where strong outflow "
-               "jets at tau -> 1/2 make Zou-He blow up, e.g. a well segment)",
-               "\"zou-he\"", {"zou-he", "equilibrium"}));
-    s.add(real(p + "velocity_x", "m/s", "x velocity of a velocity side", "", -kInf, kInf));
-    s.add(real(p + "velocity_y", "m/s", "y velocity of a velocity side", "", -kInf, kInf));
-    s.add(real(p + "velocity_max", "m/s", "peak inflow speed of a parabolic side", "", -kInf, kInf));
-    s.add(real(p + "from", "m",
-               "start of the open segment along the side (x for bottom/top, y for left/right); "
-               "the rest of the side is a wall",
-               "", 0, kInf));
-    s.add(real(p + "to", "m", "end of the open segment along the side", "", 0, kInf));
-  }
-
-  s.add(real("boundary.schedule_ramp", "s",
-             "pressure schedules: each change (also the first stage, from gauge 0) is made linearly over "
-             "this time from the stage's start instead of at once; a step change launches a pressure front "
-             "that loads grains far more than the steady flow (0: at once)",
-             "0.0", 0, kInf));
-  s.add(real("boundary.schedule_interval", "s", "duration of each stage of the pressure schedules", "", 0,
-             kInf, true));
-  s.add(real(
-      "boundary.ramp_time", "s",
-      "velocity and parabolic sides start from rest and reach their velocity after this time, as "
-      "(1 - cos(pi t / ramp_time)) / 2 (0: from the first step); a gentle start excites fewer sound waves",
-      "0.0", 0, kInf));
-
-  // [sponge]
-  s.add(choice("sponge.side", "side along which an absorbing layer lies (none: no layer)", "\"none\"",
-               {"none", "left", "right", "bottom", "top"}));
-  s.add(real("sponge.length", "m", "width of the absorbing layer", "", 0, kInf, true));
-  s.add(
-      real("sponge.strength", "-",
-           "relaxation towards the far-field equilibrium per step at the side; it grows as the square of the "
-           "distance into the layer from 0 at its inner edge",
-           "0.05", 0, 1, true));
-  s.add(real("sponge.velocity_x", "m/s", "far-field x velocity the layer relaxes to", "", -kInf, kInf));
-  s.add(real("sponge.velocity_y", "m/s", "far-field y velocity the layer relaxes to", "", -kInf, kInf));
-  s.add(real("sponge.pressure", "Pa", "far-field gauge pressure the layer relaxes to", "0.0", -kInf, kInf));
-
-  // [initial]
-  s.add(choice("initial.type",
-               "initial state: rest, uniform (velocity_x/y), taylor-green (vortex of "
-               "amplitude velocity), pulse (Gaussian pressure pulse), poiseuille (plane "
-               "Poiseuille profile along x of peak velocity between the bottom and top walls, with the "
-               "pressure gradient 8 mu u0 / H^2 that drives it, anchored at the right (else left) pressure "
-               "side; uniform pressure without one)",
-               "\"rest\"", {"rest", "uniform", "taylor-green", "pulse", "poiseuille"}));
-  s.add(real("initial.velocity_x", "m/s", "uniform: initial x velocity", "", -kInf, kInf));
-  s.add(real("initial.velocity_y", "m/s", "uniform: initial y velocity", "", -kInf, kInf));
-  s.add(real("initial.velocity", "m/s", "taylor-green: velocity amplitude u_0; poiseuille: peak velocity", "",
-             0, kInf, true));
-  s.add(real("initial.pressure", "Pa", "pulse: peak gauge pressure", "", -kInf, kInf));
-  s.add(real("initial.radius", "m", "pulse: Gaussian radius", "", 0, kInf, true));
-  s.add(real("initial.x", "m", "pulse: centre x", "", -kInf, kInf));
-  s.add(real("initial.y", "m", "pulse: centre y", "", -kInf, kInf));
-
-  // [obstacles]: fixed discs the fluid sees through partially saturated cells.
-  for (const char* key : {"x", "y", "radius"}) {
-    KeySpec list{std::string("obstacles.") + key, KeyType::kRealList, "m",
-                 std::string("fixed discs: ") +
-                     (std::string(key) == "radius" ? "radii" : std::string(key) + " of the centres") +
-                     " (lists of equal length)",
-                 ""};
-    list.min = std::string(key) == "radius" ? 0.0 : -kInf;
-    list.min_exclusive = std::string(key) == "radius";
-    s.add(list);
-  }
-  for (const char* key : {"velocity_x", "velocity_y", "angular_velocity"}) {
-    const bool angular = std::string(key) == "angular_velocity";
-    s.add(KeySpec{std::string("obstacles.") + key, KeyType::kRealList, angular ? "rad/s" : "m/s",
-                  std::string("prescribed motion: constant ") + (angular ? "angular velocity" : key) +
-                      " of each disc (a list as long as obstacles.radius; not given: 0)",
-                  ""});
-  }
-  s.add(real(
-      "obstacles.grow_time", "s",
-      "the discs grow from nothing to their size over this time, as (1 - cos(pi t / grow_time)) / 2 of the "
-      "radius (0: present from the start); a gentle start excites fewer sound waves",
-      "0.0", 0, kInf));
-  s.add(real("obstacles.hydraulic_radius_ratio", "-", "the fluid sees a disc of radius ratio * radius", "1.0",
-             0, 1.0, true));
-
-  // [coupling]
-  s.add(choice("coupling.weighting",
-               "solid weight B of a cell with solid fraction eps: linear (B = eps) or noble-torczynski "
-               "(B = eps (tau - 1/2) / ((1 - eps) + (tau - 1/2)), the seed's; degenerates as tau -> 1/2)",
-               "\"linear\"", {"linear", "noble-torczynski"}));
-  s.add(
-      real("coupling.hydraulic_radius_ratio", "-",
-           "coupled scenes: the fluid sees each particle as a disc of radius ratio * radius (seed: 0.85, so "
-           "that packings leave pore channels open)",
-           "1.0", 0, 1.0, true));
-
-  s.add(real("coupling.cover_tolerance", "cells",
-             "coupled scenes: a particle keeps the solid fractions of its cells while its centre has moved "
-             "less than this (per axis) since they were computed (SPEC §7: no recomputation for grains at "
-             "rest; the solid velocities are always current); 0: recomputed whenever it moves",
-             "0.0", 0, 1.0));
-  s.add(choice("coupling.interior",
-               "coupled scenes: the cells deep inside a particle (the cell and its 8 neighbours wholly "
-               "covered): psm (partially saturated cells of weight 1, as everywhere else) or equilibrium "
-               "(set to the equilibrium of their density and the particle's velocity, the particle taking "
-               "the momentum the fluid loses, j - rho U: the partially saturated rule's to first order, "
-               "without its collision; SPEC §7, docs/wellbore.md)",
-               "\"psm\"", {"psm", "equilibrium"}));
-  s.add(choice("coupling.outlet",
-               "coupled scenes: a side whose open segment lets particles out (the well): the DEM wall of "
-               "that side has a gap there, and a particle whose hydraulic disc comes within 1.5 cells of the "
-               "segment is removed (counted by analysis wellbore as eroded); none: closed DEM walls",
-               "\"none\"", {"none", "left", "right", "bottom", "top"}));
-
-  // [analysis]
-  s.add(choice(
-      "analysis.type",
-      "result computed at the end: none; poiseuille (body-force channel, summary error_linf_rel); "
-      "channel (pressure-driven, error_linf_rel); taylor-green (error_l2_rel); cylinder (obstacle 0: "
-      "cd, cl, delta_p, recirculation_length); dem scenes: dem-collision (particles 0 and 1 collide once: "
-      "restitution, damping_ratio, contact_time_s and their expected values), bond-tension (the bond "
-      "0-1 pulled apart: peak_force_n, critical_bond_force_n, break_separation_m, delta2_m); coupled "
-      "scenes: settling (particle 0: re_max = max rho_s |v| D / mu over every step, re_max_fluid_density "
-      "= the same with rho_f, terminal_velocity_m_s = |v| there, time_re_max_s; the trajectory x, y, vx, "
-      "vy, omega, re and fluid force in series.csv); wellbore (sand production, SPEC §6.4: erosion_ratio = "
-      "mass of the particles whose centre entered analysis.cavity or that left through coupling.outlet "
-      "/ initial formation mass, broken_bonds, first_break_time_s, fluid speed at analysis.probe_a and "
-      "probe_b, pressure_difference_pa = left - right pressure)",
-      "\"none\"",
-      {"none", "poiseuille", "channel", "taylor-green", "cylinder", "dem-collision", "bond-tension",
-       "settling", "wellbore"}));
-  s.add(real("analysis.reference_velocity", "m/s", "cylinder: velocity U in cd = 2 F_x / (rho U^2 D)", "", 0,
-             kInf, true));
-  s.add(real("analysis.probe_front_x", "m", "cylinder: front pressure probe x (delta_p = p_front - p_back)",
-             "", -kInf, kInf));
-  s.add(real("analysis.probe_front_y", "m", "cylinder: front pressure probe y", "", -kInf, kInf));
-  s.add(real("analysis.probe_back_x", "m", "cylinder: back pressure probe x", "", -kInf, kInf));
-  s.add(real("analysis.probe_back_y", "m", "cylinder: back pressure probe y", "", -kInf, kInf));
-  s.add(real_list("analysis.cavity", "m",
-                  "wellbore: [x, y, R] of the initial cavity: a particle whose centre enters it is eroded"));
-  s.add(real_list("analysis.probe_a", "m", "wellbore: [x, y] of probe A (in the cavity, on the axis)"));
-  s.add(real_list("analysis.probe_b", "m", "wellbore: [x, y] of probe B (at the cavity wall, on the axis)"));
+  add_scene_keys(s);
+  add_domain_keys(s);
+  add_fluid_keys(s);
+  add_run_keys(s);
+  add_boundary_keys(s);
+  add_sponge_keys(s);
+  add_initial_keys(s);
+  add_obstacle_keys(s);
+  add_coupling_keys(s);
+  add_analysis_keys(s);
+  add_particle_keys(s);
+  add_preparation_keys(s);
+  add_contact_keys(s);
+  add_bond_keys(s);
   add_dem_keys(s);
   return s;
 }

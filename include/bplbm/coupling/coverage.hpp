@@ -1,6 +1,6 @@
-// Solid coverage of the lattice and the momentum exchange with the solids (SPEC §4): turns discs into the
-// lattice's partially saturated cells (weights B and solid velocities per cell), and sums the momentum the
-// cells give back into a force and torque per disc.
+// Solid coverage of the lattice and the momentum exchange with the solids (docs/model.md §5): turns discs
+// into the lattice's partially saturated cells (weights B and solid velocities per cell), and sums the
+// momentum the cells give back into a force and torque per disc.
 #pragma once
 
 #include <mpi.h>
@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "bplbm/core/name_table.hpp"
 #include "bplbm/coupling/solid_fraction.hpp"
 #include "bplbm/lbm/populations.hpp"
 #include "bplbm/lbm/solid_cells.hpp"
@@ -19,11 +20,35 @@ namespace bplbm::coupling {
 
 /// How a cell's solid fraction epsilon becomes the weight B (key coupling.weighting).
 enum class Weighting {
-  kNobleTorczynski,  // B = eps (tau - 1/2) / ((1 - eps) + (tau - 1/2)), the seed's form
+  kNobleTorczynski,  // B = eps (tau - 1/2) / ((1 - eps) + (tau - 1/2)) (Noble & Torczynski 1998)
   kLinear,           // B = eps
 };
-Weighting weighting_from_name(const std::string& name);  // "noble-torczynski" | "linear"
+inline constexpr core::NameTable<Weighting, 2> kWeightings{{
+    {"linear", Weighting::kLinear, "B = eps"},
+    {"noble-torczynski", Weighting::kNobleTorczynski,
+     "B = eps (tau - 1/2) / ((1 - eps) + (tau - 1/2)), Noble & Torczynski 1998, as in Wang et al. 2019; "
+     "degenerates as tau -> 1/2"},
+}};
+static_assert(core::names_are_unique(kWeightings));
+/// Throws std::invalid_argument for an unknown name, listing the known ones.
+Weighting weighting_from_name(const std::string& name);
+const char* weighting_name(Weighting w);  // kWeightings' name
 double weight(Weighting w, double epsilon, double tau);
+
+/// What becomes of the cells deep inside a moving disc (key coupling.interior; the `interior` flag of
+/// Coverage and FieldCoverage, ParticleCouplingParams::interior_equilibrium).
+enum class InteriorRule { kPsm, kEquilibrium };
+inline constexpr core::NameTable<InteriorRule, 2> kInteriorRules{{
+    {"psm", InteriorRule::kPsm, "partially saturated cells of weight 1, as everywhere else"},
+    {"equilibrium", InteriorRule::kEquilibrium,
+     "set to the equilibrium of their density and the particle's velocity, the particle taking the "
+     "momentum the fluid loses, j - rho U: the partially saturated rule's to first order, without its "
+     "collision; docs/model.md §5.7, docs/wellbore.md"},
+}};
+static_assert(core::names_are_unique(kInteriorRules));
+/// Throws std::invalid_argument for an unknown name, listing the known ones.
+InteriorRule interior_rule_from_name(const std::string& name);
+const char* interior_rule_name(InteriorRule rule);  // kInteriorRules' name
 
 /// A solid disc as the fluid sees it, lattice units: centre, hydraulic radius, velocity, angular velocity.
 struct SolidDisc {
@@ -47,8 +72,8 @@ lbm::SolidCell make_solid_cell(std::ptrdiff_t offset, Share* list, int n, const 
                                const parallel::Box& box, const lbm::LocalGrid& grid, Weighting weighting,
                                double tau, std::int64_t& lost);
 
-/// Coverage of this rank's owned box by fixed and moving discs (SPEC §4): the solid fractions of the fixed
-/// discs are computed once, those of the moving discs at every cells() call. Not collective.
+/// Coverage of this rank's owned box by fixed and moving discs (docs/model.md §5.6): the solid fractions of
+/// the fixed discs are computed once, those of the moving discs at every cells() call. Not collective.
 class Coverage {
  public:
   /// `moving[d]` says whether disc d moves (same length as `discs`); fixed discs are covered here.

@@ -1,8 +1,8 @@
-// Bond laws for the cement between bonded pairs (SPEC §5.3, seed eqs. 6-7), chosen by name. Kernel part
-// (compute, elastic_energy) inline: no MPI, no I/O, no allocation. Sign conventions: kinematics.hpp; the
-// bond's rest state is the touching pair (overlap 0), as in the seed, unless a bond is created with its
-// current overlap as rest state (Bond::rest_overlap; LAMMPS' BPM bonds store their length at creation the
-// same way): the laws then see delta - rest_overlap.
+// Bond laws for the cement between bonded pairs (Wang et al. 2019, eqs. 6-7; docs/model.md §6.5-6.6), chosen
+// by name. Kernel part (compute, elastic_energy) inline: no MPI, no I/O, no allocation. Sign conventions:
+// kinematics.hpp; the bond's rest state is the touching pair (overlap 0), as in Wang et al. (2019), unless a
+// bond is created with its current overlap as rest state (Bond::rest_overlap; LAMMPS' BPM bonds store their
+// length at creation the same way): the laws then see delta - rest_overlap.
 #pragma once
 
 #include <cmath>
@@ -10,18 +10,26 @@
 #include <optional>
 #include <string>
 
+#include "bplbm/core/name_table.hpp"
 #include "bplbm/dem/kinematics.hpp"
 
 namespace bplbm::dem {
 
 enum class BondLaw {
-  kLinearSoftening,  // "linear-softening"
+  kLinearSoftening,
 };
+/// The bond laws by name (key bond.model, whose "none" means no bonds).
+inline constexpr core::NameTable<BondLaw, 1> kBondLaws{{
+    {"linear-softening", BondLaw::kLinearSoftening,
+     "elastic up to delta_1 = -F_bn / K_n^b, then softening linearly to a break at delta_2; Wang et al. "
+     "2019, eqs. 6-7"},
+}};
+static_assert(core::names_are_unique(kBondLaws));
 /// Throws std::invalid_argument for an unknown name, listing the known ones.
 BondLaw bond_law_from_name(const std::string& name);
-const char* bond_law_name(BondLaw law);
+const char* bond_law_name(BondLaw law);  // kBondLaws' name
 
-/// Parameters of the linear-softening bond (seed: F_bn = 5 N, K = 2e7 N/m, xi = 0.5).
+/// Parameters of the linear-softening bond (Wang et al. 2019: F_bn = 5 N, K = 2e7 N/m, xi = 0.5).
 struct BondParams {
   BondLaw law = BondLaw::kLinearSoftening;
   double k_n = 0.0;                        // K_n^b [N/m], > 0
@@ -48,7 +56,7 @@ struct Bond {
 enum class BondBreakMode : std::uint8_t { kTension, kShear };
 const char* bond_break_mode_name(BondBreakMode mode);  // "tension" | "shear"
 
-/// One bond failure, for the bond-failure pattern (seed Fig. 8).
+/// One bond failure, for the bond-failure pattern (Wang et al. 2019, Fig. 8).
 struct BondBreak {
   std::int64_t step = 0;  // step in which it broke (forces at the end of that step)
   double time = 0.0;      // [s]
@@ -80,17 +88,19 @@ class BondModel {
 
   /// Elastic normal force [N] (positive repulsive) as a function of the overlap:
   ///  F = K delta for delta >= delta_1; F = K delta_1 + K_sf (delta - delta_1) for delta_2 < delta < delta_1,
-  ///  K_sf = K delta_1 / (delta_1 - delta_2) so that F(delta_2) = 0 (linear softening, seed eq. 6).
+  ///  K_sf = K delta_1 / (delta_1 - delta_2) so that F(delta_2) = 0 (linear softening; Wang et al. 2019,
+  ///  eq. 6).
   double normal_force(double delta) const {
     if (delta >= delta_1_) return params_.k_n * delta;
     return params_.k_n * delta_1_ + k_softening_ * (delta - delta_1_);
   }
 
   /// Force on b, advancing the tangential history over dt [s]. Breaks in tension when delta <= delta_2, in
-  /// shear when |F_t| = K_t^b |s| > F_bt + mu_b max(0, F_n^b) (seed eq. 7 caps F_t at mu F_n^b, which has no
-  /// meaning in tension: here a cohesion F_bt plus, with shear_friction mu_b > 0, a friction term of the
-  /// elastic compressive bond force). The normal dashpot acts on both branches; a tangential dashpot
-  /// 2 xi sqrt(m* K_t^b) on the sliding velocity. No moment is transmitted beyond the tangential force's.
+  /// shear when |F_t| = K_t^b |s| > F_bt + mu_b max(0, F_n^b) (Wang et al. 2019, eq. 7, caps F_t at mu F_n^b,
+  /// which has no meaning in tension: here a cohesion F_bt plus, with shear_friction mu_b > 0, a friction
+  /// term of the elastic compressive bond force). The normal dashpot acts on both branches; a tangential
+  /// dashpot 2 xi sqrt(m* K_t^b) on the sliding velocity. No moment is transmitted beyond the tangential
+  /// force's.
   BondResult compute(const PairKinematics& k, Vec2& history, double dt) const {
     BondResult r;
     if (k.overlap <= delta_2_) {

@@ -1,24 +1,31 @@
-// Contact laws for unbonded pairs and particle-wall contacts (SPEC §5.2), chosen by name. Kernel part
-// (compute, elastic_energy) inline: no MPI, no I/O, no allocation. Sign conventions: kinematics.hpp.
+// Contact laws for unbonded pairs and particle-wall contacts (docs/model.md §6.3-6.4), chosen by name. Kernel
+// part (compute, elastic_energy) inline: no MPI, no I/O, no allocation. Sign conventions: kinematics.hpp.
 #pragma once
 
 #include <algorithm>
 #include <cmath>
 #include <string>
 
+#include "bplbm/core/name_table.hpp"
 #include "bplbm/dem/kinematics.hpp"
 
 namespace bplbm::dem {
 
 enum class ContactLaw {
-  kLinearSpringDashpot,  // "linear-spring-dashpot"
+  kLinearSpringDashpot,
 };
+/// The contact laws by name (key contact.model).
+inline constexpr core::NameTable<ContactLaw, 1> kContactLaws{{
+    {"linear-spring-dashpot", ContactLaw::kLinearSpringDashpot,
+     "linear normal spring and dashpot, tangential spring with a Coulomb cap; Cundall & Strack 1979"},
+}};
+static_assert(core::names_are_unique(kContactLaws));
 /// Throws std::invalid_argument for an unknown name, listing the known ones.
 ContactLaw contact_law_from_name(const std::string& name);
-const char* contact_law_name(ContactLaw law);
+const char* contact_law_name(ContactLaw law);  // kContactLaws' name
 
-/// Parameters of the linear spring-dashpot law (Cundall & Strack 1979; seed values k_n = k_t = 5e7 N/m,
-/// xi = 0.5, mu = 0.1).
+/// Parameters of the linear spring-dashpot law (Cundall & Strack 1979; the values of Wang et al. 2019:
+/// k_n = k_t = 5e7 N/m, xi = 0.5, mu = 0.1).
 struct ContactParams {
   ContactLaw law = ContactLaw::kLinearSpringDashpot;
   double k_n = 0.0;            // normal stiffness [N/m], > 0

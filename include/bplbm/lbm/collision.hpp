@@ -7,11 +7,22 @@
 // operations run in the same order either way, so a cell's result does not depend on which path computed it.
 #pragma once
 
+#include "bplbm/core/name_table.hpp"
 #include "bplbm/lbm/d2q9.hpp"
 
 namespace bplbm::lbm {
 
-/// BGK, single relaxation time (seed eq. 9). omega = 1 / tau.
+/// The collision operators by name (key fluid.collision), in the order of CollisionModel's alternatives
+/// (fluid.hpp): Bgk, Trt, Mrt.
+enum class CollisionOperator { kBgk, kTrt, kMrt };
+inline constexpr core::NameTable<CollisionOperator, 3> kCollisionOperators{{
+    {"bgk", CollisionOperator::kBgk, "Bhatnagar-Gross-Krook"},
+    {"trt", CollisionOperator::kTrt, "two relaxation times"},
+    {"mrt", CollisionOperator::kMrt, "Lallemand & Luo 2000"},
+}};
+static_assert(core::names_are_unique(kCollisionOperators));
+
+/// BGK, single relaxation time (Bhatnagar, Gross & Krook 1954; Wang et al. 2019, eq. 9). omega = 1 / tau.
 struct Bgk {
   double omega;
 

@@ -1,5 +1,6 @@
-// Every input key of the program, declared in one place with type, unit, default, range and help text
-// (SPEC §2). inputs/README.md is generated from it (`bplbm-mpi --help-keys`).
+// Every input key of the program, declared in one place with type, unit, default, range and help text; the
+// choices of the models chosen by name come from their name tables (core/name_table.hpp). inputs/README.md
+// is generated from it (`bplbm-mpi --help-keys`).
 #pragma once
 
 #include "bplbm/core/config.hpp"
