@@ -255,7 +255,8 @@ int run(const Options& opt, MPI_Comm comm) {
     if (!opt.json_path.empty()) {
       std::FILE* f = std::fopen(opt.json_path.c_str(), "w");
       if (!f) {
-        std::fprintf(stderr, "stream-copy: cannot write %s: %s\n", opt.json_path.c_str(), std::strerror(errno));
+        std::fprintf(stderr, "stream-copy: cannot write %s: %s\n", opt.json_path.c_str(),
+                     std::strerror(errno));
         status = 5;
       } else {
         std::fprintf(f,

@@ -98,8 +98,8 @@ void DemSystem::compute_forces(double dt_history) {
   std::fill(p.fy.begin(), p.fy.end(), 0.0);
   std::fill(p.torque.begin(), p.torque.end(), 0.0);
 
-  // Bonds (seed eqs. 6-7); failed bonds are compacted out in the same pass and their pair handed to the
-  // contact law below, in this same evaluation.
+  // Bonds (Wang et al. 2019, eqs. 6-7); failed bonds are compacted out in the same pass and their pair handed
+  // to the contact law below, in this same evaluation.
   if (bond_model_) {
     const BondModel& model = *bond_model_;
     std::size_t kept = 0;
@@ -123,7 +123,7 @@ void DemSystem::compute_forces(double dt_history) {
     bonds_.resize(kept);
   }
 
-  // Unbonded pairs (linear spring-dashpot, SPEC §5.2).
+  // Unbonded pairs (linear spring-dashpot, docs/model.md §6.3).
   for (ContactPair& c : contacts_.pairs()) {
     if (c.bonded) continue;
     const double reach = p.radius[c.a] + p.radius[c.b];

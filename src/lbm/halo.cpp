@@ -5,7 +5,8 @@
 namespace bplbm::lbm {
 namespace {
 
-// Cells of a strip: the owned edge facing (dx, dy) (ghost = false) or the ghost strip beyond it (ghost = true).
+// Cells of a strip: the owned edge facing (dx, dy) (ghost = false) or the ghost strip beyond it
+// (ghost = true).
 std::vector<std::ptrdiff_t> strip(const LocalGrid& g, int dx, int dy, bool ghost) {
   const std::int64_t out = ghost ? 1 : 0;
   const std::int64_t ix = dx > 0 ? g.xm - 1 + out : -out;  // column when dx != 0
@@ -43,8 +44,8 @@ PopulationHalo::PopulationHalo(const parallel::Decomposition& dec, const LocalGr
       Link link;
       link.direction = parallel::neighbour_index(dx, dy);
       link.rank = rank;
-      link.send_pops = pops_towards(dx, dy);     // what leaves through my edge towards the neighbour
-      link.recv_pops = pops_towards(-dx, -dy);   // what the neighbour's edge sends into my ghost strip
+      link.send_pops = pops_towards(dx, dy);    // what leaves through my edge towards the neighbour
+      link.recv_pops = pops_towards(-dx, -dy);  // what the neighbour's edge sends into my ghost strip
       link.send_cells = strip(g, dx, dy, false);
       link.recv_cells = strip(g, dx, dy, true);
       link.send_buffer.resize(link.send_pops.size() * link.send_cells.size());

@@ -24,7 +24,8 @@ Populations::Populations(const LocalGrid& grid) : grid_(grid) {
   double* base = memory_.get();
   for (std::size_t n = 0; n < doubles; ++n) base[n] = 0.0;  // first touch on this rank
   for (int b = 0; b < 2; ++b) {
-    for (int k = 0; k < d2q9::kQ; ++k) planes_[b][k] = base + (static_cast<std::ptrdiff_t>(b) * d2q9::kQ + k) * grid.plane;
+    for (int k = 0; k < d2q9::kQ; ++k)
+      planes_[b][k] = base + (static_cast<std::ptrdiff_t>(b) * d2q9::kQ + k) * grid.plane;
   }
 }
 

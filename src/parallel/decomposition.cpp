@@ -13,13 +13,15 @@ namespace {
 // PETSc errors here are setup failures (not user input): report them as a generic error (exit 1).
 void check(PetscErrorCode ierr, const char* what) {
   if (ierr != 0) {
-    throw core::Error(core::ExitCode::kOther, std::string("PETSc call failed in domain decomposition: ") + what);
+    throw core::Error(core::ExitCode::kOther,
+                      std::string("PETSc call failed in domain decomposition: ") + what);
   }
 }
 
 }  // namespace
 
-Decomposition::Decomposition(MPI_Comm comm, std::int64_t nx, std::int64_t ny, bool periodic_x, bool periodic_y)
+Decomposition::Decomposition(MPI_Comm comm, std::int64_t nx, std::int64_t ny, bool periodic_x,
+                             bool periodic_y)
     : comm_(comm), nx_(nx), ny_(ny), periodic_x_(periodic_x), periodic_y_(periodic_y) {
   MPI_Comm_rank(comm, &rank_);
   MPI_Comm_size(comm, &size_);
@@ -34,8 +36,10 @@ Decomposition::Decomposition(MPI_Comm comm, std::int64_t nx, std::int64_t ny, bo
   PetscInt opt_px = PETSC_DECIDE, opt_py = PETSC_DECIDE;
   PetscBool set_x = PETSC_FALSE, set_y = PETSC_FALSE;
   if (use_options) {
-    check(PetscOptionsGetInt(nullptr, nullptr, "-da_processors_x", &opt_px, &set_x), "reading -da_processors_x");
-    check(PetscOptionsGetInt(nullptr, nullptr, "-da_processors_y", &opt_py, &set_y), "reading -da_processors_y");
+    check(PetscOptionsGetInt(nullptr, nullptr, "-da_processors_x", &opt_px, &set_x),
+          "reading -da_processors_x");
+    check(PetscOptionsGetInt(nullptr, nullptr, "-da_processors_y", &opt_py, &set_y),
+          "reading -da_processors_y");
   }
   if ((set_x && (opt_px < 1 || size_ % opt_px != 0)) || (set_y && (opt_py < 1 || size_ % opt_py != 0)) ||
       (set_x && set_y && opt_px * opt_py != size_)) {
@@ -62,8 +66,8 @@ Decomposition::Decomposition(MPI_Comm comm, std::int64_t nx, std::int64_t ny, bo
   check(DMDAGetCorners(da, &xs, &ys, nullptr, &xm, &ym, nullptr), "DMDAGetCorners");
   box_ = Box{xs, ys, xm, ym};
   PetscInt m, n;
-  check(DMDAGetInfo(da, nullptr, nullptr, nullptr, nullptr, &m, &n, nullptr, nullptr, nullptr, nullptr, nullptr,
-                    nullptr, nullptr),
+  check(DMDAGetInfo(da, nullptr, nullptr, nullptr, nullptr, &m, &n, nullptr, nullptr, nullptr, nullptr,
+                    nullptr, nullptr, nullptr),
         "DMDAGetInfo");
   px_ = static_cast<int>(m);
   py_ = static_cast<int>(n);

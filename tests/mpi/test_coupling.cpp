@@ -1,6 +1,6 @@
-// Fluid-solid momentum exchange through partially saturated cells (SPEC §4), on any rank count: a fixed
-// disc straddling subdomain edges feels drag along the flow, the fluid loses exactly the momentum the disc
-// gains, B = 0 leaves the fluid untouched, and fields and forces do not depend on the decomposition.
+// Fluid-solid momentum exchange through partially saturated cells (docs/model.md §5), on any rank count: a
+// fixed disc straddling subdomain edges feels drag along the flow, the fluid loses exactly the momentum the
+// disc gains, B = 0 leaves the fluid untouched, and fields and forces do not depend on the decomposition.
 #include <gtest/gtest.h>
 #include <mpi.h>
 

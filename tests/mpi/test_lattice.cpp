@@ -1,5 +1,6 @@
 // Parallel lattice: the fields of a run on all ranks equal, bit for bit, those of the same run on one rank
-// (SPEC §8), for periodic, wall, Zou–He and outflow boundaries; the halo sends only boundary populations.
+// (docs/model.md §9), for periodic, wall, Zou–He and outflow boundaries; the halo sends only boundary
+// populations.
 #include <gtest/gtest.h>
 #include <mpi.h>
 

@@ -1,5 +1,5 @@
-// Bonds (SPEC §5.3, §6.3): a pair pulled apart traces the linear-softening law and breaks at delta_2, a
-// sheared pair breaks at F_bt, a chain of N bonds has stiffness K/N, and a broken pair falls back to the
+// Bonds (docs/model.md §6.5-6.6): a pair pulled apart traces the linear-softening law and breaks at delta_2,
+// a sheared pair breaks at F_bt, a chain of N bonds has stiffness K/N, and a broken pair falls back to the
 // contact law.
 #include <gtest/gtest.h>
 
@@ -15,7 +15,7 @@ using namespace bplbm::dem;
 
 constexpr double kR = 0.01, kRho = 2650.0;
 
-// Seed values: K = 2e7 N/m, F_bn = 5 N, xi = 0.5; K_t = 1e7 N/m.
+// Values of Wang et al. (2019): K = 2e7 N/m, F_bn = 5 N, xi = 0.5; K_t = 1e7 N/m.
 DemParams bonded_params() {
   DemParams params;
   params.skin = 1e-4;

@@ -1,5 +1,5 @@
-// Neighbour search (SPEC §5.2): the linked-cell list and the contact list find exactly the pairs that a
-// brute-force search finds, once each, and keep tangential history across rebuilds and re-indexing.
+// Neighbour search (docs/model.md §6.8): the linked-cell list and the contact list find exactly the pairs
+// that a brute-force search finds, once each, and keep tangential history across rebuilds and re-indexing.
 #include <gtest/gtest.h>
 
 #include <algorithm>

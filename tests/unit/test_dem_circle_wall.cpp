@@ -1,7 +1,7 @@
-// Circular walls (the wellbore cavity's constraint, SPEC §6.4): a disc resting on the outside of a circle
-// under gravity overlaps it by m g / k_n; when the circle shrinks the disc follows it down; when it grows at
-// a steady rate the dashpot sees the surface's own velocity, so the disc carried along still overlaps by m g
-// / k_n.
+// Circular walls (the wellbore cavity's constraint, docs/model.md §6.7, §6.10): a disc resting on the outside
+// of a circle under gravity overlaps it by m g / k_n; when the circle shrinks the disc follows it down; when
+// it grows at a steady rate the dashpot sees the surface's own velocity, so the disc carried along still
+// overlaps by m g / k_n.
 #include <gtest/gtest.h>
 
 #include <cmath>

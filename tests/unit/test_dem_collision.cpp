@@ -1,5 +1,5 @@
-// Binary normal collision of two equal discs under the linear spring-dashpot law (SPEC §6.3): restitution and
-// contact time against the damped linear oscillator, with and without the no-tension clamp.
+// Binary normal collision of two equal discs under the linear spring-dashpot law (docs/model.md §6.3):
+// restitution and contact time against the damped linear oscillator, with and without the no-tension clamp.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -19,7 +19,8 @@ struct Collision {
   double momentum_error;
 };
 
-// Discs r = 1 cm, rho_s = 2650 kg/m^3 on the x axis approaching at +-v0, k_n = 5e7 N/m (seed), no friction.
+// Discs r = 1 cm, rho_s = 2650 kg/m^3 on the x axis approaching at +-v0, k_n = 5e7 N/m (Wang et al. 2019),
+// no friction.
 Collision collide(double xi, bool no_tension) {
   const double r = 0.01, rho = 2650.0, v0 = 0.1, k_n = 5e7;
   DemParams params;
@@ -56,7 +57,7 @@ void expect_linear_oscillator(double xi) {
 }
 
 TEST(DemCollision, RestitutionAndContactTimeOfTheLinearOscillator) {
-  expect_linear_oscillator(0.5);  // the seed's damping ratio
+  expect_linear_oscillator(0.5);  // the damping ratio of Wang et al. (2019)
   expect_linear_oscillator(0.2);
   expect_linear_oscillator(0.0);
 }

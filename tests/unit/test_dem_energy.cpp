@@ -1,8 +1,8 @@
-// Energy conservation without damping (SPEC §6.3). Velocity Verlet is symplectic: for smooth forces the
-// energy only oscillates, by O((omega dt)^2) of the oscillating part, and does not drift. A contact force has
-// a kink where the overlap changes sign, so each collision leaves an error of O((omega dt)^2) of the pair's
-// energy, of either sign; in a colliding packing these add up as a random walk. The tests below measure each
-// effect.
+// Energy conservation without damping (docs/model.md §6.2). Velocity Verlet is symplectic: for smooth forces
+// the energy only oscillates, by O((omega dt)^2) of the oscillating part, and does not drift. A contact force
+// has a kink where the overlap changes sign, so each collision leaves an error of O((omega dt)^2) of the
+// pair's energy, of either sign; in a colliding packing these add up as a random walk. The tests below
+// measure each effect.
 #include <gtest/gtest.h>
 
 #include <algorithm>

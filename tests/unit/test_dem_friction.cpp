@@ -1,5 +1,5 @@
-// Coulomb friction (SPEC §5.2): a disc launched along a wall under gravity slides with deceleration mu g
-// while friction spins it up, until it rolls at 2/3 of its launch speed (I = m r^2 / 2).
+// Coulomb friction (docs/model.md §6.4): a disc launched along a wall under gravity slides with deceleration
+// mu g while friction spins it up, until it rolls at 2/3 of its launch speed (I = m r^2 / 2).
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -1,6 +1,6 @@
-// Sample preparation and particle removal (SPEC §6.4): removing particles keeps the rest of the system
-// consistent; the mean stress of a pair is k_n delta l / (2 A depth); radius expansion reaches its target
-// stress; the bond's tangential dashpot damps a shearing pair.
+// Sample preparation and particle removal (docs/model.md §6.10, §7.3): removing particles keeps the rest of
+// the system consistent; the mean stress of a pair is k_n delta l / (2 A depth); radius expansion reaches its
+// target stress; the bond's tangential dashpot damps a shearing pair.
 #include <gtest/gtest.h>
 
 #include <cmath>

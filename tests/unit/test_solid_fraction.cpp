@@ -13,7 +13,7 @@ using namespace bplbm::coupling;
 constexpr double kPi = std::numbers::pi;
 
 TEST(SolidFraction, SummedOverCellsEqualsTheDiscArea) {
-  // SPEC §4 asks for 1e-3; the exact integral gives round-off.
+  // A sub-sampled fraction would be allowed 1e-3 (docs/model.md §5.5); the exact integral gives round-off.
   std::mt19937 gen(2024);
   std::uniform_real_distribution<double> offset(0.0, 1.0);
   for (double r = 2.0; r <= 40.0; r += 0.75) {

@@ -1,4 +1,4 @@
-// Errors and exit codes of the interface contract (SPEC §2).
+// Errors and exit codes of the interface contract (inputs/README.md, "Rules").
 #pragma once
 
 #include <stdexcept>
@@ -6,7 +6,7 @@
 
 namespace bplbm::core {
 
-/// Process exit codes (SPEC §2).
+/// Process exit codes (inputs/README.md, "Rules").
 enum class ExitCode : int {
   kDone = 0,
   kOther = 1,

@@ -1,10 +1,11 @@
-// Conversion between physical SI units and lattice units (SPEC §3):
+// Conversion between physical SI units and lattice units (docs/model.md §1.1):
 // c_s^2 = h^2 / (3 dt^2), nu = c_s^2 (tau - 1/2) dt, p = c_s^2 rho.
 #pragma once
 
 namespace bplbm::core {
 
-/// Lattice <-> SI conversion for one lattice spacing h [m], time step dt [s] and reference density rho [kg/m^3].
+/// Lattice <-> SI conversion for one lattice spacing h [m], time step dt [s] and reference density rho
+/// [kg/m^3].
 struct Units {
   double h = 1.0;    // m
   double dt = 1.0;   // s
@@ -23,8 +24,10 @@ struct Units {
   /// Lattice density for a pressure p [Pa] relative to the reference (gauge): rho_l = 1 + p / (rho c_s^2).
   double density_from_gauge_pressure(double p_pa) const { return 1.0 + p_pa / (rho * cs2_si()); }
   /// Gauge pressure [Pa] of a lattice density.
-  double gauge_pressure_from_density(double rho_lattice) const { return (rho_lattice - 1.0) * rho * cs2_si(); }
-  /// Force per metre of depth [N/m] from a 2D lattice force: F = F_l rho h^3 / dt^2 (SPEC §4).
+  double gauge_pressure_from_density(double rho_lattice) const {
+    return (rho_lattice - 1.0) * rho * cs2_si();
+  }
+  /// Force per metre of depth [N/m] from a 2D lattice force: F = F_l rho h^3 / dt^2 (docs/model.md §1.1).
   double force_per_depth_to_si(double f_lattice) const { return f_lattice * rho * h * h * h / (dt * dt); }
 };
 

@@ -1,9 +1,9 @@
-// Coverage of a rank's owned box by many moving discs as a dense solid field (lbm::SolidField, SPEC §4,
-// §7): the per-cell codes and weights are kept between steps and changed only where a disc's solid
+// Coverage of a rank's owned box by many moving discs as a dense solid field (lbm::SolidField, docs/model.md
+// §5.6, §5.9): the per-cell codes and weights are kept between steps and changed only where a disc's solid
 // fractions were computed anew; each disc's velocity goes to the field every step and the kernel makes the
-// cell velocities from it. Cells covered by two or more discs become SolidCells of the list path, built
-// anew every step. The field holds what Coverage::cells() would give for the same discs, tolerance and
-// interior rule, cell for cell. Not collective.
+// cell velocities from it. Cells covered by two or more discs become SolidCells of the list path, built anew
+// every step. The field holds what Coverage::cells() would give for the same discs, tolerance and interior
+// rule, cell for cell. Not collective.
 #pragma once
 
 #include <cstdint>

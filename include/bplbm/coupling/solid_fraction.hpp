@@ -1,5 +1,5 @@
-// Solid fraction of lattice cells covered by a disc (SPEC §4): the exact area of cell ∩ disc, from the
-// closed-form integral of the disc's chord length over x. Used by the partially saturated cells coupling
+// Solid fraction of lattice cells covered by a disc (docs/model.md §5.5): the exact area of cell ∩ disc, from
+// the closed-form integral of the disc's chord length over x. Used by the partially saturated cells coupling
 // (Noble & Torczynski 1998). Kernel header: no MPI, no allocation.
 #pragma once
 

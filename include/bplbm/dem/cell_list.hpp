@@ -1,6 +1,6 @@
-// Linked-cell neighbour search (SPEC §5.2): points binned into square cells over their bounding box, so that
-// all pairs closer than the cell size are found in O(N) by looking at each cell and its neighbours. The
-// binning (build) allocates and belongs to setup or list rebuilds; the visits are allocation-free.
+// Linked-cell neighbour search (docs/model.md §6.8): points binned into square cells over their bounding box,
+// so that all pairs closer than the cell size are found in O(N) by looking at each cell and its neighbours.
+// The binning (build) allocates and belongs to setup or list rebuilds; the visits are allocation-free.
 #pragma once
 
 #include <cstdint>

@@ -1,7 +1,7 @@
-// The serial core of the bonded particle model (SPEC §5): particles, walls, bonds and contacts, and one time
-// step as a list of named stages. Not collective; nothing here knows MPI or the lattice. Parallel ghosts and
-// migration are to come on top: interactions are keyed by global ids and pairs involving ghosts are computed
-// like any other (forces on ghosts are simply not integrated here).
+// The serial core of the bonded particle model (docs/model.md §6): particles, walls, bonds and contacts, and
+// one time step as a list of named stages. Not collective; nothing here knows MPI or the lattice. Parallel
+// ghosts and migration are to come on top: interactions are keyed by global ids and pairs involving ghosts
+// are computed like any other (forces on ghosts are simply not integrated here).
 #pragma once
 
 #include <cstdint>
@@ -128,14 +128,14 @@ class DemSystem {
 
   /// 2 sqrt(m_min / k_max) [s], k_max over the contact law and the bond law (if set).
   double critical_time_step() const;
-  /// safety * critical_time_step(), 0 < safety <= 1 (SPEC §5.1 suggests 0.1-0.2).
+  /// safety * critical_time_step(), 0 < safety <= 1 (docs/model.md §6.9; default 0.1).
   double suggested_time_step(double safety = 0.1) const;
 
   Energy energy() const;
   /// Smallest id of a particle whose position, velocity or angular velocity is not finite; -1 if none
-  /// (stability guard, SPEC §5.5).
+  /// (stability guard, docs/model.md §8).
   std::int64_t first_nonfinite_particle() const;
-  /// Largest overlap / smaller radius over contacts and walls (stability guard, SPEC §5.5).
+  /// Largest overlap / smaller radius over contacts and walls (stability guard, docs/model.md §8).
   double max_relative_overlap() const;
   /// The same with where: the pair (id_b = -1: particle id_a on wall `wall`) and the contact point [m].
   struct Overlap {

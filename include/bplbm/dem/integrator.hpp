@@ -1,7 +1,7 @@
-// Time integration of the discs (SPEC §5.1): m a + c v = F + F_ext + m g_eff, I theta'' + c_rot omega = T +
-// T_ext (seed eqs. 4-5), by velocity Verlet (Swope et al. 1982) split into kick / drift / kick. Velocity-
-// dependent forces (dashpots, the global damping) use the half-step velocity, as usual in DEM. Kernel
-// functions: no MPI, no I/O, no allocation.
+// Time integration of the discs (docs/model.md §6.1-6.2): m a + c v = F + F_ext + m g_eff, I theta'' + c_rot
+// omega = T + T_ext (Wang et al. 2019, eqs. 4-5), by velocity Verlet (Swope et al. 1982) split into kick /
+// drift / kick. Velocity-dependent forces (dashpots, the global damping) use the half-step velocity, as usual
+// in DEM. Kernel functions: no MPI, no I/O, no allocation.
 #pragma once
 
 #include "bplbm/dem/particles.hpp"

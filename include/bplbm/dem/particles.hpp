@@ -1,6 +1,7 @@
-// Discs of the bonded particle model (SPEC §5.1), stored as a structure of arrays. SI units throughout. A
-// disc has thickness `depth` (default 1 m): its mass is rho_s pi r^2 depth, and every force and stiffness in
-// the DEM module refers to the whole disc of that thickness (with depth = 1 m, per metre of depth).
+// Discs of the bonded particle model (docs/model.md §1.2, §6.1), stored as a structure of arrays. SI units
+// throughout. A disc has thickness `depth` (default 1 m): its mass is rho_s pi r^2 depth, and every force and
+// stiffness in the DEM module refers to the whole disc of that thickness (with depth = 1 m, per metre of
+// depth).
 //
 // Particles are identified by a global id that never changes; the local index (position in the arrays) may
 // change when particles are added or removed (later: migration between ranks), and layout_version() tells

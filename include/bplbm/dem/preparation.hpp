@@ -1,7 +1,7 @@
-// Preparation of a bonded sample around a cavity (SPEC §6.4, seed §4): consolidation under a confining
-// stress with the cavity held open by a circular constraint, bonding, a gradual shrink of the constraint to
-// nothing, and a settling phase. Not collective; deterministic (the same input gives the same sample on
-// every rank and machine).
+// Preparation of a bonded sample around a cavity (docs/model.md §6.10; Wang et al. 2019, §4): consolidation
+// under a confining stress with the cavity held open by a circular constraint, bonding, a gradual shrink of
+// the constraint to nothing, and a settling phase. Not collective; deterministic (the same input gives the
+// same sample on every rank and machine).
 //
 // Consolidation is by radius expansion: the walls stay where they are (the sample keeps filling its box)
 // and every radius grows or shrinks a little each step, in proportion to the gap between the measured

@@ -1,6 +1,6 @@
-// Rigid walls for particle-wall contacts (SPEC §5.2): infinite lines with an inward normal (one-sided), line
-// segments (two-sided, with rounded ends), and circles that keep the discs outside (a cavity constraint),
-// whose radius may change with a given rate. Kernel part inline: no allocation.
+// Rigid walls for particle-wall contacts (docs/model.md §6.7): infinite lines with an inward normal
+// (one-sided), line segments (two-sided, with rounded ends), and circles that keep the discs outside (a
+// cavity constraint), whose radius may change with a given rate. Kernel part inline: no allocation.
 #pragma once
 
 #include <algorithm>

@@ -1,6 +1,6 @@
-// Halo exchange of populations between neighbouring ranks (SPEC §8): only the populations that stream
-// into a neighbour's ghost layer are sent (3 per edge cell, 1 per corner), through persistent MPI requests.
-// Nothing of the interior is copied.
+// Halo exchange of populations between neighbouring ranks (docs/model.md §9): only the populations that
+// stream into a neighbour's ghost layer are sent (3 per edge cell, 1 per corner), through persistent MPI
+// requests. Nothing of the interior is copied.
 #pragma once
 
 #include <mpi.h>
@@ -28,7 +28,7 @@ class PopulationHalo {
 
  private:
   struct Link {
-    int direction = 0;                 // neighbour index (dy + 1) * 3 + (dx + 1)
+    int direction = 0;  // neighbour index (dy + 1) * 3 + (dx + 1)
     int rank = MPI_PROC_NULL;
     std::vector<int> send_pops, recv_pops;
     std::vector<std::ptrdiff_t> send_cells, recv_cells;  // plane offsets

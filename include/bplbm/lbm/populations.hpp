@@ -34,7 +34,9 @@ struct LocalGrid {
   }
   /// Owned cell (i, j) of a plane offset made by index().
   std::int64_t row(std::ptrdiff_t offset) const { return static_cast<std::int64_t>(offset / stride) - 1; }
-  std::int64_t column(std::ptrdiff_t offset) const { return static_cast<std::int64_t>(offset % stride - kPad); }
+  std::int64_t column(std::ptrdiff_t offset) const {
+    return static_cast<std::int64_t>(offset % stride - kPad);
+  }
 };
 
 using Planes = std::array<double*, d2q9::kQ>;

@@ -1,4 +1,5 @@
-// Partially saturated cells (Noble & Torczynski 1998; seed eqs. 12-13): a cell covered by solids relaxes as
+// Partially saturated cells (Noble & Torczynski 1998; Wang et al. 2019, eqs. 12-13; docs/model.md §5): a
+// cell covered by solids relaxes as
 //   f* = f + (1 - sum_s B_s) Omega^fluid + sum_s B_s Omega^S_s,
 //   Omega^S_s,i = f_-i - f_i + f_i^eq(rho, U_s) - f_-i^eq(rho, u),
 // and solid s receives the momentum F_s = -B_s sum_i Omega^S_s,i e_i (lattice units). The lattice knows only
@@ -28,7 +29,7 @@ struct SolidCell {
   int slots = 0;
   /// Deep inside one solid (this cell and its 8 neighbours wholly covered by slot 0's solid, weight 1):
   /// relaxed straight to the equilibrium of its density and the solid's velocity, the solid taking the
-  /// momentum difference (interior_collide(); coupling.interior = "equilibrium"; SPEC §7).
+  /// momentum difference (interior_collide(); coupling.interior = "equilibrium"; docs/model.md §5.7).
   bool interior = false;
   SolidSlot slot[kSlots];
 };

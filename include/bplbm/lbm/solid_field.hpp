@@ -1,10 +1,10 @@
-// The covered cells of many moving solids as a dense field (SPEC §4, §7): per cell a code (no solid, one
-// solid's partially saturated cell, one solid's deep interior, or "listed") and the weight B, read by the
+// The covered cells of many moving solids as a dense field (docs/model.md §5.9): per cell a code (no solid,
+// one solid's partially saturated cell, one solid's deep interior, or "listed") and the weight B, read by the
 // bulk stream-collide kernel itself, so that a packing's covered cells cost one pass over the populations
-// instead of a second pass over a list of SolidCells. The solid velocity at a cell is made in the kernel
-// from the solid's rigid motion (U + omega x (x - x_c)), and the momentum each solid receives is summed
-// there too. Cells shared by several solids are "listed": they go through the general SolidCell path of
-// solid_cells.hpp after the bulk (the bulk's result for them is overwritten).
+// instead of a second pass over a list of SolidCells. The solid velocity at a cell is made in the kernel from
+// the solid's rigid motion (U + omega x (x - x_c)), and the momentum each solid receives is summed there too.
+// Cells shared by several solids are "listed": they go through the general SolidCell path of solid_cells.hpp
+// after the bulk (the bulk's result for them is overwritten).
 //
 // For a cell of one solid the rule is that of partially_saturated_collide() and interior_collide(), with
 // the equilibria made by opposite pairs (and, for TRT, the fluid collision fused in): the field path and

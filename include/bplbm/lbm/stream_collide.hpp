@@ -1,7 +1,7 @@
 // Fused stream-collide kernels (pull scheme). Kernel header: no MPI, no I/O, no allocation.
 //
-// Bytes per cell update: 9 populations read + 9 written = 144 B in double precision; this is the model
-// behind the roofline MLUPS = STREAM-copy bandwidth / 144 B (SPEC §8). Where the CPU has AVX-512 the
+// Bytes per cell update: 9 populations read + 9 written = 144 B in double precision; this is the model behind
+// the roofline MLUPS = STREAM-copy bandwidth / 144 B (README, "Performance"). Where the CPU has AVX-512 the
 // vector stores bypass the cache (rows are 64-byte aligned), so, unlike STREAM copy, no line is read before
 // it is written: real traffic is the counted 144 B, not 216 B, and the ratio to STREAM can exceed 1.
 #pragma once
@@ -40,8 +40,8 @@ inline void pull(const ConstPlanes& src, std::ptrdiff_t c, std::ptrdiff_t stride
 /// a row is cut into vectors (regression decomposition_bitwise checks it on 1-4 ranks).
 using Vec8 = double __attribute__((vector_size(64)));
 inline constexpr int kLanes = 8;
-/// Software prefetch distance, in cells: the collision keeps the core busy long enough that hardware
-/// prefetching alone leaves memory idle; prefetching 2 KiB ahead in every stream measured 15-20 % faster.
+/// Software prefetch distance, in cells (2 KiB ahead in every stream): the collision keeps the core busy long
+/// enough that hardware prefetching alone leaves memory idle (measurements: docs/kernel-notes.md).
 inline constexpr std::ptrdiff_t kPrefetchCells = 256;
 
 inline Vec8 load8(const double* p) {
@@ -82,8 +82,8 @@ template <class Op, bool kForced>
 
 /// The open-boundary nodes of the owned box (BoundaryConditions::zou_he_nodes(), in cell order), taken by
 /// the kernels as they reach them: a node's lane is set to node_update() before the vector is stored,
-/// while its populations are still in the cache. A separate pass over the nodes after the bulk found every
-/// node's lines evicted (18 cache misses per node, ~5 % of a coupled wellbore step).
+/// while its populations are still in the cache; a separate pass after the bulk finds every node's lines
+/// evicted (docs/kernel-notes.md).
 struct NodeCursor {
   const ZouHeNode* next = nullptr;
   const ZouHeNode* end = nullptr;
@@ -161,9 +161,8 @@ void stream_collide_rows_field(const ConstPlanes& src, const Planes& dst, const 
       if (runs[r] == SolidField::kFluidRun) {  // a stretch of fluid runs, as stream_collide_rows()
         do {
           const std::ptrdiff_t c = row + r * kLanes;
-          // The weights are hinted at every run, as one more stream: hinted only at the solid runs that
-          // read them (the solid runs ahead were missed), a grain's edge often waited on a weight line
-          // from memory. kernel-bench: 1.32-1.34 x pure against 1.39-1.45.
+          // The weights are hinted at every run, as one more stream, so that a grain's edge does not wait
+          // on its weight line from memory (docs/kernel-notes.md).
           __builtin_prefetch(field.weight.data() + c + kPrefetchCells, 0, 0);
           Vec8 f[9];
           pull8(src, c, offset, f);

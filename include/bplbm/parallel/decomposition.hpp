@@ -1,4 +1,4 @@
-// Block decomposition of a 2D lattice over MPI ranks, through a PETSc DMDA (SPEC §1, §8).
+// Block decomposition of a 2D lattice over MPI ranks, through a PETSc DMDA (docs/model.md §9).
 // Generic: knows neither fluid nor grains. Only the decomposition and the neighbour ranks are taken from
 // PETSc; no PETSc vectors are created, so no halo exchange copies the interior.
 #pragma once
