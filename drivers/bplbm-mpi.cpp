@@ -1,7 +1,7 @@
 // bplbm-mpi: mpirun -np N bplbm-mpi FILE.cfg [--set section.key=value ...] [--restart CHECKPOINT.h5] [PETSc
 // options]
 //
-// Thin driver: parse the command line and the input, build the scene, run it (SPEC §2).
+// Thin driver: parse the command line and the input, build the scene, run its time loop.
 #include <mpi.h>
 #include <petscsys.h>
 
@@ -17,9 +17,7 @@
 #include "bplbm/core/error.hpp"
 #include "bplbm/core/log.hpp"
 #include "bplbm/io/checkpoint.hpp"
-#include "bplbm/run/dem_simulation.hpp"
-#include "bplbm/run/simulation.hpp"
-#include "bplbm/scenes/dem_scene.hpp"
+#include "bplbm/run/time_loop.hpp"
 #include "bplbm/scenes/scene.hpp"
 #include "bplbm/scenes/schema.hpp"
 
@@ -31,6 +29,8 @@ const char* kUsage =
     "usage: mpirun -np N bplbm-mpi FILE.cfg [--set section.key=value ...] [--restart CHECKPOINT.h5] [PETSc "
     "options]\n"
     "       bplbm-mpi --help | --help-keys\n"
+    "PETSc options (one leading '-') come after FILE.cfg; each takes the next argument as its value unless\n"
+    "that argument starts with '-'.\n"
     "Input keys are documented in inputs/README.md (bplbm-mpi --help-keys prints the table).\n";
 
 struct CommandLine {
@@ -79,12 +79,14 @@ CommandLine parse_command_line(int argc, char** argv) {
     } else if (arg.rfind("--", 0) == 0) {
       if (cl.error.empty()) cl.error = "unknown option '" + arg + "'";
     } else if (arg.rfind("-", 0) == 0 && arg.size() > 1) {
-      // A PETSc option, possibly with a value that does not start with '-'.
-      cl.petsc_args.push_back(argv[a]);
-      if (a + 1 < argc && argv[a + 1][0] != '-' &&
-          std::string(argv[a + 1]).find(".cfg") == std::string::npos) {
-        cl.petsc_args.push_back(argv[++a]);
+      // A PETSc option: after the input file, with the next argument as its value unless it starts with '-'.
+      if (cl.input.empty()) {
+        if (cl.error.empty())
+          cl.error = "PETSc option '" + arg + "' before the input file (it goes after FILE.cfg)";
+        continue;
       }
+      cl.petsc_args.push_back(argv[a]);
+      if (a + 1 < argc && argv[a + 1][0] != '-') cl.petsc_args.push_back(argv[++a]);
     } else if (cl.input.empty()) {
       cl.input = arg;
     } else if (cl.error.empty()) {
@@ -176,32 +178,6 @@ void print_startup(const std::string& header, const std::string& input, const st
   for (const std::string& w : warnings) core::warn_root(w);
 }
 
-/// A DEM-only scene (scene.type = "dem"): particles replicated on every rank, no lattice.
-int run_dem(const core::Config& cfg, const CommandLine& cl) {
-  scenes::DemScene scene = scenes::build_dem_scene(cfg, MPI_COMM_WORLD);
-  int ranks = 1;
-  MPI_Comm_size(MPI_COMM_WORLD, &ranks);
-  print_startup(
-      core::format("bplbm-mpi %s on %d rank(s), DEM scene (replicated on every rank)", "0.1.0", ranks),
-      cl.input, scene.settings.config_text, scene.derived, scene.warnings);
-  prepare_output_dir(cfg);
-  run::DemSimulation simulation(*scene.system, scene.settings, scene.analysis, MPI_COMM_WORLD, scene.control);
-  try {
-    if (!cl.restart.empty()) {
-      const io::CheckpointHeader header = io::read_checkpoint_header(MPI_COMM_WORLD, cl.restart);
-      scenes::check_restart_compatible(cfg, header.config_text, cl.restart);
-      simulation.restart_from(cl.restart, header);
-    }
-    simulation.run();
-  } catch (const core::Error& e) {
-    if (!simulation.summary_written())
-      simulation.write_summary(e.code() == core::ExitCode::kIoFailure ? "io_error" : "error",
-                               static_cast<int>(e.code()), e.what());
-    throw;
-  }
-  return 0;
-}
-
 int run_program(const CommandLine& cl) {
   if (!cl.error.empty()) throw core::InputError(cl.error + "\n" + kUsage);
   if (cl.help) {
@@ -214,30 +190,25 @@ int run_program(const CommandLine& cl) {
   }
   const std::string text = read_input(cl.input);
   const core::Config cfg = core::Config::parse(text, cl.input, scenes::input_schema(), cl.overrides);
-  if (cfg.string("scene.type") == "dem") return run_dem(cfg, cl);
-
   scenes::Scene scene = scenes::build_scene(cfg, MPI_COMM_WORLD);
   int ranks = 1;
   MPI_Comm_size(MPI_COMM_WORLD, &ranks);
-  print_startup(core::format("bplbm-mpi %s on %d rank(s), process grid %d x %d", "0.1.0", ranks,
-                             scene.decomposition->procs_x(), scene.decomposition->procs_y()),
-                cl.input, scene.settings.config_text, scene.derived, scene.warnings);
+  print_startup(core::format("bplbm-mpi %s on %d rank(s), %s", "0.1.0", ranks, scene.title.c_str()), cl.input,
+                scene.settings.config_text, scene.derived, scene.warnings);
   prepare_output_dir(cfg);
-
-  auto simulation = std::make_unique<run::Simulation>(*scene.fluid, scene.units, scene.settings,
-                                                      scene.analysis, scene.stages, scene.state);
+  run::TimeLoop loop(*scene.monitor, scene.settings, std::move(scene.plan));
+  loop.print_stages();
   try {
     if (!cl.restart.empty()) {
       const io::CheckpointHeader header = io::read_checkpoint_header(MPI_COMM_WORLD, cl.restart);
       scenes::check_restart_compatible(cfg, header.config_text, cl.restart);
-      simulation->restart_from(cl.restart, header);
+      loop.restart_from(cl.restart, header);
     }
-    simulation->run();
-  } catch (const core::UnstableError&) {
-    throw;  // summary already written
+    loop.run();
   } catch (const core::Error& e) {
-    simulation->write_summary(e.code() == core::ExitCode::kIoFailure ? "io_error" : "error",
-                              static_cast<int>(e.code()), e.what());
+    if (!loop.summary_written())
+      loop.write_summary(e.code() == core::ExitCode::kIoFailure ? "io_error" : "error",
+                         static_cast<int>(e.code()), e.what());
     throw;
   }
   return 0;

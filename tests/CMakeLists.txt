@@ -5,8 +5,11 @@ set(BPLBM_MPI_ENV "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMP
 set(BPLBM_MPIEXEC ${MPIEXEC_EXECUTABLE} --oversubscribe)
 
 # Serial unit tests.
-add_executable(unit_tests unit/test_config.cpp unit/test_collision.cpp unit/test_solid_fraction.cpp unit/test_dem_collision.cpp unit/test_dem_bonds.cpp unit/test_dem_energy.cpp unit/test_dem_friction.cpp unit/test_dem_cell_list.cpp unit/test_dem_packing.cpp unit/test_dem_state.cpp unit/test_dem_circle_wall.cpp unit/test_dem_preparation.cpp)
-target_link_libraries(unit_tests PRIVATE bplbm_run bplbm_coupling bplbm_lbm bplbm_dem bplbm_core GTest::gtest_main)
+add_executable(unit_tests unit/test_config.cpp unit/test_collision.cpp unit/test_solid_fraction.cpp unit/test_dem_collision.cpp unit/test_dem_bonds.cpp unit/test_dem_energy.cpp unit/test_dem_friction.cpp unit/test_dem_cell_list.cpp unit/test_dem_packing.cpp unit/test_dem_state.cpp unit/test_dem_circle_wall.cpp unit/test_dem_preparation.cpp unit/test_name_tables.cpp unit/test_time_step.cpp)
+target_link_libraries(unit_tests PRIVATE bplbm_scenes bplbm_run bplbm_coupling bplbm_lbm bplbm_dem bplbm_core GTest::gtest_main)
+# The io module's serial tests (summary, series, XDMF text, serial HDF5 files); the parallel ones are mpi_io.
+target_sources(unit_tests PRIVATE unit/test_io_serial.cpp)
+target_link_libraries(unit_tests PRIVATE bplbm_io)
 add_test(NAME unit COMMAND unit_tests)
 
 # MPI tests, run at several rank counts.
@@ -36,7 +39,7 @@ foreach(check poiseuille_trt poiseuille_bgk_order taylor_green_order decompositi
   add_test(NAME regression_${check} COMMAND ${REGRESS} ${check})
   set_tests_properties(regression_${check} PROPERTIES ENVIRONMENT "${BPLBM_MPI_ENV}" TIMEOUT 600)
 endforeach()
-# The wellbore runs are the longest, and wellbore_small asserts its wall time (issue 5: <= 300 s on 2 ranks):
+# The wellbore runs are the longest, and wellbore_small asserts its wall time (<= 300 s on 2 ranks):
 # they run alone, not beside other tests on the same cores.
 set_tests_properties(regression_wellbore_small regression_wellbore_restart PROPERTIES RUN_SERIAL TRUE)
 # ParaView is not needed to build or test; where pvbatch is installed this also opens the output with it.

@@ -43,8 +43,7 @@ inline std::int64_t read_end_step(const core::Config& cfg, double dt) {
   return static_cast<std::int64_t>(std::ceil(cfg.real("run.end_time") / dt - 1e-9));
 }
 
-/// The [run] and [output] settings that fluid and DEM time loops share (Settings: run::RunSettings or
-/// run::DemRunSettings), for a step of dt [s].
+/// The [run] and [output] settings of the time loop (Settings: run::LoopSettings), for a step of dt [s].
 template <class Settings>
 void read_loop_settings(const core::Config& cfg, double dt, Settings& rs) {
   rs.end_step = read_end_step(cfg, dt);

@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "alternatives.hpp"
+#include "bplbm/analysis/settling.hpp"
 #include "bplbm/core/error.hpp"
 #include "bplbm/core/log.hpp"
 #include "bplbm/run/dem_state_io.hpp"
@@ -86,7 +87,8 @@ CoupledSetup read_coupled(const Config& cfg, const core::Units& units, double ta
   s.params.tau = tau;
   s.params.max_overlap_ratio = allowed;
   s.params.cover_tolerance = cfg.real("coupling.cover_tolerance");
-  s.params.interior_equilibrium = cfg.string("coupling.interior") == "equilibrium";
+  s.params.interior_equilibrium = coupling::interior_rule_from_name(cfg.string("coupling.interior")) ==
+                                  coupling::InteriorRule::kEquilibrium;
   s.params.substeps = static_cast<int>(std::max(1.0, std::ceil(units.dt / s.dem.dt - 1e-9)));
   s.derived.insert(s.derived.begin(), s.dem.derived.begin(), s.dem.derived.end());
   s.warnings = s.dem.warnings;
@@ -97,7 +99,7 @@ CoupledSetup read_coupled(const Config& cfg, const core::Units& units, double ta
   const double cells = 2.0 * ratio * smallest / units.h;
   s.derived.push_back(
       format("moving particles = %zu, cells per smallest hydraulic diameter = %.4g, weighting %s", p.size(),
-             cells, cfg.string("coupling.weighting").c_str()));
+             cells, coupling::weighting_name(s.params.weighting)));
   if (cells < 10.0)
     s.warnings.push_back(format("only %.3g cells per smallest hydraulic diameter (< 10)", cells));
   return s;
@@ -118,134 +120,75 @@ CoupledParticles install_particles(const Config& cfg, CoupledSetup setup, lbm::F
   MPI_Allreduce(&bad, &any_bad, 1, MPI_INT, MPI_MAX, fluid.decomposition().comm());
   if (any_bad) cfg.fail("particles.x", "a particle covers a cell of a pressure or velocity boundary");
   auto c = cp.coupling;
-  cp.stages.push_back({"coupling_cover", run::StepStage::When::kBeforeStep,
-                       [c](std::int64_t step, double) { c->cover_checked(step); }});
-  cp.stages.push_back({"coupling_dem", run::StepStage::When::kAfterStep,
-                       [c](std::int64_t step, double) { c->exchange_and_advance(step); }});
   // A restart may bring fewer particles than the scene was built with (the outlet removed some).
-  cp.stages.push_back({"coupling_restart", run::StepStage::When::kAfterRestart,
-                       [c](std::int64_t, double) { c->particles_changed(); }});
+  cp.after_restart.push_back(
+      {"coupling_restart", run::Stage::Kind::kOther, [c](std::int64_t, double) { c->particles_changed(); }});
   if (setup.outlet.active) {
     const Outlet o = setup.outlet;
     const double ratio = setup.params.hydraulic_radius_ratio;
     auto log = std::make_shared<OutletLog>();
-    cp.outlet = log;
+    cp.outlet_log = log;
     const std::shared_ptr<dem::DemSystem> sys = cp.system;
-    cp.stages.push_back({"particle_outlet", run::StepStage::When::kAfterStep, [=](std::int64_t, double) {
-                           log->last_ids.clear();
-                           log->last_masses.clear();
-                           const dem::ParticleStore& p = sys->particles();
-                           const dem::Vec2 e = o.b - o.a;
-                           for (std::size_t i = 0; i < p.size(); ++i) {
-                             const dem::Vec2 x{p.x[i], p.y[i]};
-                             const double t = std::clamp(dem::dot(x - o.a, e) / dem::norm2(e), 0.0, 1.0);
-                             if (dem::norm(x - (o.a + t * e)) < ratio * p.radius[i] + o.margin) {
-                               log->last_ids.push_back(p.id[i]);
-                               log->last_masses.push_back(p.mass[i]);
-                             }
-                           }
-                           if (log->last_ids.empty()) return;
-                           sys->remove_particles(log->last_ids);
-                           log->removed += static_cast<std::int64_t>(log->last_ids.size());
-                           c->particles_changed();
-                         }});
+    cp.outlet = [=](std::int64_t, double) {
+      log->last_ids.clear();
+      log->last_masses.clear();
+      const dem::ParticleStore& p = sys->particles();
+      const dem::Vec2 e = o.b - o.a;
+      for (std::size_t i = 0; i < p.size(); ++i) {
+        const dem::Vec2 x{p.x[i], p.y[i]};
+        const double t = std::clamp(dem::dot(x - o.a, e) / dem::norm2(e), 0.0, 1.0);
+        if (dem::norm(x - (o.a + t * e)) < ratio * p.radius[i] + o.margin) {
+          log->last_ids.push_back(p.id[i]);
+          log->last_masses.push_back(p.mass[i]);
+        }
+      }
+      if (log->last_ids.empty()) return;
+      sys->remove_particles(log->last_ids);
+      log->removed += static_cast<std::int64_t>(log->last_ids.size());
+      c->particles_changed();
+    };
   }
-  cp.state = run::dem_state_part(cp.system);
+  cp.state.push_back(run::dem_state_part(cp.system));
   // With coupling.cover_tolerance > 0 a grain's fractions depend on where it was when they were last
   // computed: the checkpoint keeps those positions (by particle id), and a restart recomputes them there.
   {
     const std::shared_ptr<dem::DemSystem> sys = cp.system;
-    cp.coverage_state = {
-        "coverage",
-        [c, sys]() {
-          io::ArrayGroup g;
-          const dem::ParticleStore& p = sys->particles();
-          g.ints["id"] = std::vector<std::int64_t>(p.id.begin(), p.id.end());
-          g.reals["xyr"] = c->coverage_positions();  // x, y, r per particle (lattice units)
-          return g;
-        },
-        [c, sys](const io::ArrayGroup& g) {
-          const dem::ParticleStore& p = sys->particles();
-          const std::vector<std::int64_t>& id = g.integer("id");
-          std::vector<double> xyr = g.real("xyr");
-          if (id.size() != p.size() || xyr.size() != 3 * p.size() ||
-              !std::equal(id.begin(), id.end(), p.id.begin()))
-            throw std::invalid_argument(g.where + ": the particles differ from the checkpoint's DEM state");
-          c->restore_coverage(std::move(xyr));
-        }};
+    cp.state.push_back({"coverage",
+                        [c, sys]() {
+                          io::ArrayGroup g;
+                          const dem::ParticleStore& p = sys->particles();
+                          g.ints["id"] = std::vector<std::int64_t>(p.id.begin(), p.id.end());
+                          g.reals["xyr"] = c->coverage_positions();  // x, y, r per particle (lattice units)
+                          return g;
+                        },
+                        [c, sys](const io::ArrayGroup& g) {
+                          const dem::ParticleStore& p = sys->particles();
+                          const std::vector<std::int64_t>& id = g.integer("id");
+                          std::vector<double> xyr = g.real("xyr");
+                          if (id.size() != p.size() || xyr.size() != 3 * p.size() ||
+                              !std::equal(id.begin(), id.end(), p.id.begin()))
+                            throw std::invalid_argument(
+                                g.where + ": the particles differ from the checkpoint's DEM state");
+                          c->restore_coverage(std::move(xyr));
+                        }});
   }
   // Particles with every field output (same step numbers), bond_breaks.csv kept current.
   auto output = std::make_shared<run::ParticleOutput>(cfg.string("output.dir"));
   const std::shared_ptr<const dem::DemSystem> system = cp.system;
-  cp.stages.push_back({"particle_output", run::StepStage::When::kAtOutput, [=](std::int64_t step, double t) {
-                         output->write(*system, step, t);
-                         output->write_breaks(*system);
-                       }});
-  cp.stages.push_back({"particle_output_restart", run::StepStage::When::kAfterRestart,
-                       [=](std::int64_t, double t) { output->continue_after_restart(t); }});
+  cp.at_output.push_back({"particle_output", run::Stage::Kind::kOther, [=](std::int64_t step, double t) {
+                            output->write(*system, step, t);
+                            output->write_breaks(*system);
+                          }});
+  cp.after_restart.push_back({"particle_output_restart", run::Stage::Kind::kOther,
+                              [=](std::int64_t, double t) { output->continue_after_restart(t); }});
   return cp;
 }
 
-run::Analysis settling_analysis(const Config& cfg, const CoupledParticles& cp,
-                                std::vector<run::StepStage>& stages, std::vector<run::StatePart>& state) {
-  const double nu = cfg.real("fluid.viscosity");
-  const dem::ParticleStore& p0 = cp.system->particles();
-  if (p0.size() < 1) cfg.fail("analysis.type", "settling needs a particle");
-  const double diameter = 2.0 * p0.radius[0];
-  const double density_ratio = cfg.real("particles.density") / cfg.real("fluid.density");
-  const dem::Vec2 g_eff = cp.system->params().motion.gravity;
-  const double buoyant_weight = p0.mass[0] * std::hypot(g_eff.x, g_eff.y);  // (m_s - m_f) |g| [N]
-  struct Track {
-    double re_max = 0.0, speed = 0.0, time = 0.0;
-  };
-  auto track = std::make_shared<Track>();
-  const std::shared_ptr<const dem::DemSystem> sys = cp.system;
-  const std::shared_ptr<const coupling::ParticleCoupling> coupling = cp.coupling;
-  // The particle Reynolds number in the reference's form, rho_s |v| D / mu (see inputs/settling-disc.cfg:
-  // with rho_f in its place the reference's 17.3 is not a terminal state of this channel).
-  auto re = [=] {
-    const dem::ParticleStore& p = sys->particles();
-    return density_ratio * std::hypot(p.vx[0], p.vy[0]) * diameter / nu;
-  };
-  // After the DEM has moved (runs after the coupling stage): the peak over every step, not only checks.
-  stages.push_back({"settling_track", run::StepStage::When::kAfterStep, [=](std::int64_t, double time_s) {
-                      const double r = re();
-                      if (r > track->re_max) *track = {r, r * nu / (density_ratio * diameter), time_s};
-                    }});
-  state.push_back(
-      {"settling",
-       [track] {
-         io::ArrayGroup g;
-         g.real_scalars = {{"re_max", track->re_max}, {"speed_m_s", track->speed}, {"time_s", track->time}};
-         return g;
-       },
-       [track](const io::ArrayGroup& g) {
-         *track = {g.real_scalar("re_max"), g.real_scalar("speed_m_s"), g.real_scalar("time_s")};
-       }});
-  run::Analysis a;
-  a.series_columns = {"x_m", "y_m", "vx_m_s", "vy_m_s", "omega_rad_s", "re", "fx_n", "fy_n"};
-  a.at_check = [=](const lbm::Fluid&, double) {
-    const dem::ParticleStore& p = sys->particles();
-    const coupling::SolidForce& f = coupling->fluid_forces()[0];
-    return std::vector<double>{p.x[0], p.y[0], p.vx[0], p.vy[0], p.omega[0], re(), f.fx, f.fy};
-  };
-  a.at_end = [=](const lbm::Fluid&, double, io::Summary& summary) {
-    const dem::ParticleStore& p = sys->particles();
-    summary.set("re_max", track->re_max);
-    // The same peak with the fluid's density, |v| D / nu.
-    summary.set("re_max_fluid_density", track->re_max / density_ratio);
-    summary.set("density_ratio", density_ratio);
-    summary.set("terminal_velocity_m_s", track->speed);
-    summary.set("time_re_max_s", track->time);
-    summary.set("diameter_m", diameter);
-    summary.set("final_x_m", p.x[0]);
-    summary.set("final_y_m", p.y[0]);
-    summary.set("re_final", re());
-    // |fluid force| / (m_s - m_f) |g| at the end: 1 on the terminal plateau.
-    const coupling::SolidForce& f = coupling->fluid_forces()[0];
-    summary.set("force_balance_final", std::hypot(f.fx, f.fy) / buoyant_weight);
-  };
-  return a;
+run::Analysis settling_analysis(const Config& cfg, const CoupledParticles& cp) {
+  if (cp.system->particles().size() < 1) cfg.fail("analysis.type", "settling needs a particle");
+  const analysis::SettlingParams params{cfg.real("fluid.viscosity"),
+                                        cfg.real("particles.density") / cfg.real("fluid.density")};
+  return analysis::settling(cp.system, cp.coupling, params);
 }
 
 }  // namespace bplbm::scenes

@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "alternatives.hpp"
+#include "bplbm/analysis/dem.hpp"
 #include "bplbm/core/error.hpp"
 #include "bplbm/core/log.hpp"
 #include "bplbm/dem/packing.hpp"
@@ -17,6 +18,7 @@
 #include "bplbm/io/array_group.hpp"
 #include "bplbm/io/checkpoint.hpp"
 #include "bplbm/run/dem_state_io.hpp"
+#include "bplbm/run/time_step.hpp"
 #include "bplbm/scenes/schema.hpp"
 
 namespace bplbm::scenes {
@@ -64,101 +66,6 @@ std::vector<dem::DiscSpec> listed_discs(const Config& cfg, double density) {
   return discs;
 }
 
-/// Two discs 0 and 1 meet once head-on: restitution and contact time against the linear oscillator.
-run::DemAnalysis collision_analysis(const Config& cfg, const dem::DemSystem& system, double dt) {
-  const dem::ParticleStore& p = system.particles();
-  if (p.size() != 2) cfg.fail("analysis.type", "dem-collision needs exactly two particles");
-  const dem::ContactParams& c = system.params().contact;
-  const double m_star = p.mass[0] * p.mass[1] / (p.mass[0] + p.mass[1]);
-  const double xi = c.damping_ratio;
-  const double omega_n = std::sqrt(c.k_n / m_star);
-  struct State {
-    double prev_overlap = kNaN, v_before = kNaN, t_start = kNaN, t_end = kNaN;
-    int contacts = 0;
-  };
-  auto state = std::make_shared<State>();
-  auto normal_velocity = [](const dem::ParticleStore& q) {
-    const double dx = q.x[1] - q.x[0], dy = q.y[1] - q.y[0], d = std::hypot(dx, dy);
-    return ((q.vx[1] - q.vx[0]) * dx + (q.vy[1] - q.vy[0]) * dy) / d;  // < 0 approaching
-  };
-  auto overlap = [](const dem::ParticleStore& q) {
-    return q.radius[0] + q.radius[1] - std::hypot(q.x[1] - q.x[0], q.y[1] - q.y[0]);
-  };
-  state->prev_overlap = overlap(p);
-  state->v_before = normal_velocity(p);
-  run::DemAnalysis a;
-  a.after_step = [=](const dem::DemSystem& s) {
-    const dem::ParticleStore& q = s.particles();
-    const double d = overlap(q), d0 = state->prev_overlap;
-    const double t = s.time();
-    // Start and end of the contact: where the overlap crosses zero, interpolated linearly within the step.
-    if (d0 <= 0.0 && d > 0.0) {
-      ++state->contacts;
-      if (state->contacts == 1) state->t_start = t - dt + dt * (-d0) / (d - d0);
-    } else if (d0 > 0.0 && d <= 0.0 && state->contacts == 1 && std::isnan(state->t_end)) {
-      state->t_end = t - dt + dt * d0 / (d0 - d);
-    }
-    if (state->contacts == 0) state->v_before = normal_velocity(q);
-    state->prev_overlap = d;
-  };
-  a.series_columns = {"overlap_m", "normal_velocity_m_s"};
-  a.at_check = [=](const dem::DemSystem& s) {
-    return std::vector<double>{overlap(s.particles()), normal_velocity(s.particles())};
-  };
-  a.at_end = [=](const dem::DemSystem& s, io::Summary& summary) {
-    const bool done = state->contacts == 1 && !std::isnan(state->t_end);
-    const double e = done ? -normal_velocity(s.particles()) / state->v_before : kNaN;
-    summary.set("collisions", static_cast<std::int64_t>(state->contacts));
-    summary.set("restitution", e);
-    summary.set("restitution_expected", std::exp(-std::numbers::pi * xi / std::sqrt(1.0 - xi * xi)));
-    summary.set("damping_ratio", xi);
-    // The formulas are those of the linear oscillator (contact.no_tension = false); with the clamp the
-    // restitution is higher (Schwager & Poeschel 2007).
-    summary.set("formulas_apply", !c.no_tension);
-    summary.set("contact_time_s", done ? state->t_end - state->t_start : kNaN);
-    summary.set("contact_time_expected_s", std::numbers::pi / (omega_n * std::sqrt(1.0 - xi * xi)));
-    summary.set("impact_velocity_m_s", -state->v_before);
-  };
-  return a;
-}
-
-/// The bond between discs 0 and 1, pulled apart: the force-separation curve of seed eq. 6.
-run::DemAnalysis tension_analysis(const Config& cfg, const dem::DemSystem& system) {
-  const dem::ParticleStore& p = system.particles();
-  if (p.size() != 2 || system.bonds().size() != 1)
-    cfg.fail("analysis.type", "bond-tension needs exactly two particles and one bond between them");
-  const dem::BondModel model(*system.params().bond);
-  struct State {
-    double peak = 0.0, force = 0.0, overlap = 0.0;
-  };
-  auto state = std::make_shared<State>();
-  auto measure = [=](const dem::DemSystem& s) {
-    const dem::ParticleStore& q = s.particles();
-    const double dx = q.x[1] - q.x[0], dy = q.y[1] - q.y[0], d = std::hypot(dx, dy);
-    state->overlap = q.radius[0] + q.radius[1] - d;
-    // Tension = minus the normal force on disc 1 (only the bond acts on the pair while it holds).
-    state->force = s.bonds().empty() ? 0.0 : -(q.fx[1] * dx + q.fy[1] * dy) / d;
-    state->peak = std::max(state->peak, state->force);
-  };
-  measure(system);
-  run::DemAnalysis a;
-  a.after_step = measure;
-  a.series_columns = {"overlap_m", "bond_tension_n", "bond_intact"};
-  a.at_check = [=](const dem::DemSystem& s) {
-    return std::vector<double>{state->overlap, state->force, s.bonds().empty() ? 0.0 : 1.0};
-  };
-  a.at_end = [=](const dem::DemSystem& s, io::Summary& summary) {
-    const auto& breaks = s.bond_breaks();
-    summary.set("peak_force_n", state->peak);
-    summary.set("critical_bond_force_n", model.params().tensile_strength);
-    summary.set("break_separation_m", breaks.empty() ? kNaN : breaks.front().overlap);
-    summary.set("break_mode", breaks.empty() ? "none" : dem::bond_break_mode_name(breaks.front().mode));
-    summary.set("delta1_m", model.delta_1());
-    summary.set("delta2_m", model.delta_2());
-  };
-  return a;
-}
-
 /// Area of the rectangle [x0, x1] x [y0, y1] outside the circle (cx, cy, r) (midpoint rule, 4000 strips).
 double area_outside_circle(double x0, double y0, double x1, double y1, double cx, double cy, double r) {
   const int n = 4000;
@@ -173,7 +80,7 @@ double area_outside_circle(double x0, double y0, double x1, double y1, double cx
   return (x1 - x0) * (y1 - y0) - inside;
 }
 
-/// preparation.type = consolidate (SPEC §6.4) on the just-built `sys` (no bonds yet): a copy with the
+/// preparation.type = consolidate on the just-built `sys` (no bonds yet): a copy with the
 /// preparation's damping and the cavity constraint is consolidated, bonded, released and settled; `sys`
 /// then takes its particles, bonds and contact histories, and starts at t = 0 with no breaks recorded.
 void prepare_in_place(const Config& cfg, const dem::DemParams& params, const std::vector<dem::Wall>& walls,
@@ -257,9 +164,372 @@ void prepare_in_place(const Config& cfg, const dem::DemParams& params, const std
                rep.stress_reached, pp.confining_stress));
   if (rep.mean_overlap > overlap_limit)
     out.warnings.push_back(
-        format("preparation: mean overlap %.3g %% of the radius exceeds 0.5 %% (SPEC §6.4): "
+        format("preparation: mean overlap %.3g %% of the radius exceeds 0.5 %%: "
                "a lower preparation.confining_stress",
                100.0 * rep.mean_overlap));
+}
+
+/// The contact law of unbonded pairs and walls ([contact]).
+dem::ContactParams read_contact_law(const Config& cfg) {
+  dem::ContactParams c;
+  c.law = dem::contact_law_from_name(cfg.string("contact.model"));
+  c.k_n = cfg.real("contact.k_n");
+  c.k_t = cfg.real("contact.k_t");
+  c.damping_ratio = cfg.real("contact.damping_ratio");
+  c.friction = cfg.real("contact.friction");
+  c.no_tension = cfg.boolean("contact.no_tension");
+  return c;
+}
+
+/// The bond law ([bond]), or nothing for bond.model = "none" (whose other keys then do not apply).
+std::optional<dem::BondParams> read_bond_law(const Config& cfg) {
+  const std::string name = cfg.string("bond.model");
+  if (name == "none") {
+    for (const char* key :
+         {"bond.k_n", "bond.k_t", "bond.tensile_strength", "bond.shear_strength", "bond.shear_friction",
+          "bond.softening_ratio", "bond.damping_ratio", "bond.tolerance", "bond.rest_state"})
+      cfg.explain_unused(key, "bond.model is 'none'");
+    return std::nullopt;
+  }
+  dem::BondParams b;
+  b.law = dem::bond_law_from_name(name);
+  b.k_n = cfg.real("bond.k_n");
+  b.k_t = cfg.real("bond.k_t");
+  b.tensile_strength = cfg.real("bond.tensile_strength");
+  if (cfg.given("bond.shear_strength")) b.shear_strength = cfg.real("bond.shear_strength");
+  b.shear_friction = cfg.real("bond.shear_friction");
+  b.softening_ratio = cfg.real("bond.softening_ratio");
+  b.damping_ratio = cfg.real("bond.damping_ratio");
+  return b;
+}
+
+/// Gravity and damping ([dem]). With a fluid of density `fluid_density` [kg/m^3] that carries no hydrostatic
+/// gradient the discs feel gravity less buoyancy: g_eff = (1 - rho_f / rho_s) g.
+dem::MotionParams read_motion(const Config& cfg, double fluid_density) {
+  dem::MotionParams m;
+  const double buoyancy = 1.0 - fluid_density / cfg.real("particles.density");
+  m.gravity = dem::Vec2{buoyancy * cfg.real("dem.gravity_x"), buoyancy * cfg.real("dem.gravity_y")};
+  m.damping = cfg.real("dem.damping");
+  m.rotational_damping = cfg.real("dem.rotational_damping");
+  return m;
+}
+
+/// The discs of a scene as particles.generator makes them, and what the later stages need to know of it.
+struct DiscInput {
+  std::string generator;
+  double density = 0.0;          // particles.density [kg/m^3]
+  bool keep_file_bonds = false;  // checkpoint with particles.file_bonds = "keep": no new bonds
+  bool prepare = false;          // preparation.type = "consolidate"
+  std::vector<dem::DiscSpec> discs;
+  std::optional<dem::DemState> sample;  // generator checkpoint: the file's state
+  dem::HexPackingParams hex;            // generator hex-lattice
+  std::int64_t relax_steps = 0;         // generator hex-lattice: overlap relaxation before bonding
+};
+
+/// Marks the [particles], [bond] and [preparation] keys that the generator makes irrelevant, and rejects a
+/// preparation that does not start from a hex lattice with a hole. `bonds`: a bond law is given.
+void explain_generator_keys(const Config& cfg, bool bonds, DiscInput& in) {
+  static constexpr const char* kListKeys[] = {"particles.x",          "particles.y",
+                                              "particles.radius",     "particles.velocity_x",
+                                              "particles.velocity_y", "particles.angular_velocity",
+                                              "particles.fixed"};
+  static constexpr const char* kHexKeys[] = {
+      "particles.count", "particles.radius_min", "particles.radius_max", "particles.region",
+      "particles.hole",  "particles.seed",       "particles.relax_steps"};
+  const std::string& generator = in.generator;
+  const std::string why = "particles.generator is '" + generator + "'";
+  if (generator != "list")
+    for (const char* key : kListKeys) cfg.explain_unused(key, why);
+  if (generator != "hex-lattice")
+    for (const char* key : kHexKeys) cfg.explain_unused(key, why);
+  if (generator != "checkpoint") {
+    cfg.explain_unused("particles.file", why);
+    cfg.explain_unused("particles.file_bonds", why);
+  }
+  in.keep_file_bonds = generator == "checkpoint" && cfg.string("particles.file_bonds") == "keep";
+  if (in.keep_file_bonds && bonds) {
+    for (const char* key : {"bond.tolerance", "bond.rest_state"})
+      cfg.explain_unused(key, "particles.file_bonds is 'keep' (the bonds come from particles.file)");
+  }
+  in.prepare = cfg.string("preparation.type") == "consolidate";
+  if (!in.prepare) {
+    for (const char* key : {"preparation.confining_stress", "preparation.damping",
+                            "preparation.consolidation_time", "preparation.shrink_time",
+                            "preparation.settle_time", "preparation.sample_file", "preparation.bond_after"})
+      cfg.explain_unused(key, "preparation.type is 'none'");
+  } else {
+    if (generator != "hex-lattice")
+      cfg.fail("preparation.type",
+               "a preparation starts from a generated packing (particles.generator = "
+               "\"hex-lattice\"); a prepared sample is read with \"checkpoint\"");
+    if (!cfg.given("particles.hole"))
+      cfg.fail("preparation.type",
+               "the preparation holds the cavity particles.hole open: give particles.hole");
+  }
+}
+
+/// The discs of the `checkpoint` generator: those of particles.file, with masses from `density`.
+void checkpoint_discs(const Config& cfg, double density, DiscInput& in) {
+  const std::string file = cfg.string("particles.file");
+  try {
+    in.sample = run::dem_state_from_group(io::read_array_group(file, "dem"));
+  } catch (const core::IoError& e) {
+    throw core::IoError(cfg.where("particles.file") + ": key 'particles.file': " + e.what());
+  } catch (const std::invalid_argument& e) {
+    throw core::IoError(cfg.where("particles.file") + ": key 'particles.file': '" + file + "': " + e.what());
+  }
+  const dem::DemState& s = *in.sample;
+  for (std::size_t i = 0; i < s.id.size(); ++i) {
+    const std::uint32_t flags = s.flags[i] & dem::kFixed;  // ghosts do not travel
+    in.discs.push_back(dem::DiscSpec{s.id[i], s.x[i], s.y[i], s.radius[i], density, s.vx[i], s.vy[i],
+                                     s.omega[i], s.theta[i], flags});
+  }
+  if (in.discs.empty()) cfg.fail("particles.file", "'" + file + "' holds no particles");
+}
+
+/// The discs of the `hex-lattice` generator (before their overlaps are relaxed).
+void hex_lattice_discs(const Config& cfg, double density, DiscInput& in) {
+  dem::HexPackingParams& hex = in.hex;
+  hex.count = cfg.integer("particles.count");
+  hex.radius_min = cfg.real("particles.radius_min");
+  hex.radius_max = cfg.real("particles.radius_max");
+  if (hex.radius_max < hex.radius_min) cfg.fail("particles.radius_max", "must be >= particles.radius_min");
+  const std::vector<double> region = detail::fixed_list(cfg, "particles.region", 4);
+  hex.x_min = region[0];
+  hex.y_min = region[1];
+  hex.x_max = region[2];
+  hex.y_max = region[3];
+  if (!(hex.x_max > hex.x_min && hex.y_max > hex.y_min))
+    cfg.fail("particles.region", "needs x_min < x_max and y_min < y_max");
+  if (cfg.given("particles.hole")) {
+    const std::vector<double> hole = detail::fixed_list(cfg, "particles.hole", 3);
+    if (!(hole[2] > 0.0)) cfg.fail("particles.hole", "the radius must be positive");
+    hex.hole = true;
+    hex.hole_x = hole[0];
+    hex.hole_y = hole[1];
+    hex.hole_radius = hole[2];
+  }
+  hex.seed = static_cast<std::uint64_t>(cfg.integer("particles.seed"));
+  hex.density = density;
+  in.relax_steps = cfg.integer("particles.relax_steps");
+  try {
+    in.discs = dem::hex_packing(hex);
+  } catch (const std::invalid_argument& e) {
+    cfg.fail("particles.count", e.what());
+  }
+}
+
+/// [particles]: the generator's discs, of solid density particles.density.
+DiscInput read_discs(const Config& cfg, bool bonds) {
+  DiscInput in;
+  in.density = cfg.real("particles.density");
+  in.generator = cfg.string("particles.generator");
+  explain_generator_keys(cfg, bonds, in);
+  if (in.generator == "list") {
+    in.discs = listed_discs(cfg, in.density);
+  } else if (in.generator == "checkpoint") {
+    checkpoint_discs(cfg, in.density, in);
+  } else {
+    hex_lattice_discs(cfg, in.density, in);
+  }
+  return in;
+}
+
+/// The scene's walls: `given_walls` (coupled scenes), else walls.box (none if not given); every disc must
+/// lie inside the box.
+std::vector<dem::Wall> read_walls(const Config& cfg, const std::vector<dem::Wall>* given_walls,
+                                  const std::vector<dem::DiscSpec>& discs) {
+  if (given_walls != nullptr) return *given_walls;
+  std::vector<dem::Wall> walls;
+  if (!cfg.given("walls.box")) return walls;
+  const std::vector<double> b = detail::fixed_list(cfg, "walls.box", 4);
+  if (!(b[2] > b[0] && b[3] > b[1])) cfg.fail("walls.box", "needs x_min < x_max and y_min < y_max");
+  walls = dem::box_walls(b[0], b[1], b[2], b[3]);
+  for (const dem::DiscSpec& d : discs) {
+    if (d.x <= b[0] || d.x >= b[2] || d.y <= b[1] || d.y >= b[3])
+      cfg.fail("walls.box", format("particle %lld (centre %g, %g m) lies outside the box",
+                                   static_cast<long long>(d.id), d.x, d.y));
+  }
+  return walls;
+}
+
+/// walls.cavity (DEM scenes only): the cavity's circular constraint, appended to `walls`, and the control
+/// that shrinks it over walls.cavity_shrink (empty if it stays or there is none).
+std::function<void(dem::DemSystem&)> read_cavity(const Config& cfg, const std::vector<dem::DiscSpec>& discs,
+                                                 std::vector<dem::Wall>& walls, DemSystemBuild& out) {
+  if (!cfg.given("walls.cavity")) {
+    cfg.explain_unused("walls.cavity_shrink", "walls.cavity is not given");
+    return {};
+  }
+  const std::vector<double> c = detail::fixed_list(cfg, "walls.cavity", 3);
+  if (!(c[2] > 0.0)) cfg.fail("walls.cavity", "the radius must be positive");
+  const dem::Vec2 centre{c[0], c[1]};
+  const double r0 = c[2];
+  for (const dem::DiscSpec& d : discs) {
+    if (std::hypot(d.x - c[0], d.y - c[1]) < r0)
+      cfg.fail("walls.cavity", format("particle %lld (centre %g, %g m) lies inside the cavity",
+                                      static_cast<long long>(d.id), d.x, d.y));
+  }
+  walls.push_back(dem::Wall::circle(centre, r0));
+  if (!cfg.given("walls.cavity_shrink")) {
+    out.derived.push_back(format("cavity wall: centre (%g, %g) m, R = %g m", c[0], c[1], r0));
+    return {};
+  }
+  const std::vector<double> t = detail::fixed_list(cfg, "walls.cavity_shrink", 2);
+  if (!(t[0] >= 0.0 && t[1] > t[0])) cfg.fail("walls.cavity_shrink", "needs 0 <= t_start < t_end");
+  const std::size_t index = walls.size() - 1;
+  const double t0 = t[0], t1 = t[1], rate = -r0 / (t1 - t0);
+  auto gone = std::make_shared<bool>(false);
+  out.derived.push_back(
+      format("cavity wall: centre (%g, %g) m, R = %g m, shrinking to 0 over [%g, %g] s (%.4g m/s)", c[0],
+             c[1], r0, t0, t1, -rate));
+  return [=](dem::DemSystem& sys) {
+    // The radius over the coming step, from its start time.
+    const double time = sys.time();
+    if (*gone || time < t0) return;
+    if (time >= t1) {
+      sys.set_wall(index, dem::Wall::circle(centre, 0.0));
+      *gone = true;
+      return;
+    }
+    sys.set_wall(index, dem::Wall::circle(centre, r0 * (t1 - time) / (t1 - t0), rate));
+  };
+}
+
+/// The DEM time step and what it comes from.
+struct TimeStep {
+  double dt = 0.0, dt_critical = 0.0;  // [s]
+  double m_min = 0.0;                  // lightest disc [kg] (kinematic ones included)
+  double k_max = 0.0;                  // stiffest law [N/m]
+};
+
+/// dem.dt, or dem.time_step_safety x the critical step 2 sqrt(m_min / k_max) of the stiffest law and the
+/// lightest disc of mass `m_min` [kg].
+TimeStep read_time_step(const Config& cfg, const dem::DemParams& params, double m_min) {
+  TimeStep ts;
+  ts.m_min = m_min;
+  ts.k_max = std::max(params.contact.k_n, params.contact.k_t);
+  if (params.bond) ts.k_max = std::max({ts.k_max, params.bond->k_n, params.bond->k_t});
+  ts.dt_critical = 2.0 * std::sqrt(m_min / ts.k_max);
+  if (cfg.given("dem.dt")) {
+    ts.dt = cfg.real("dem.dt");
+    cfg.explain_unused("dem.time_step_safety", "dem.dt is given");
+    if (ts.dt > ts.dt_critical)
+      cfg.fail("dem.dt", format("exceeds the critical time step %.4g s", ts.dt_critical));
+  } else {
+    ts.dt = cfg.real("dem.time_step_safety") * ts.dt_critical;
+  }
+  return ts;
+}
+
+/// What relaxing a generated lattice did: the largest overlap left (of the smaller radius) and the largest
+/// shrink of a disc [m] to make pressed pairs just touch.
+struct Relaxation {
+  double overlap = 0.0, shrunk = 0.0;
+};
+
+/// Relaxes the overlaps of a generated lattice in place (frictionless, no gravity, no bonds), then shrinks
+/// each disc so that pressed pairs just touch.
+Relaxation relax_lattice(const dem::DemParams& params, const std::vector<dem::Wall>& walls,
+                         const TimeStep& ts, DiscInput& in) {
+  dem::DemParams relax = params;
+  relax.bond.reset();
+  relax.contact.k_t = 0.0;
+  relax.contact.friction = 0.0;
+  relax.contact.no_tension = true;
+  relax.motion = dem::MotionParams{};
+  dem::DemSystem prep(relax);
+  prep.particles().reserve(in.discs.size());
+  for (const dem::DiscSpec& d : in.discs) prep.particles().add(d);
+  for (const dem::Wall& w : walls) prep.add_wall(w);
+  // Steepest descent is stable up to about dt^2 k / m = 0.5: a quarter of the critical step is safe for
+  // every disc (the critical step is set by the lightest).
+  dem::relax_overlaps(prep, in.relax_steps, 0.25 * ts.dt_critical);
+  Relaxation r;
+  r.overlap = prep.max_relative_overlap();
+  const dem::ParticleStore& q = prep.particles();
+  for (std::size_t i = 0; i < in.discs.size(); ++i) {
+    in.discs[i].x = q.x[i];
+    in.discs[i].y = q.y[i];
+  }
+  r.shrunk = dem::shrink_to_touch(in.discs, walls);
+  return r;
+}
+
+/// The scene's system into out.system: relaxed lattice, walls, the checkpoint's bonds and contact histories,
+/// then the preparation or the bonding. Throws core::InputError where the DEM rejects the input.
+Relaxation assemble_system(const Config& cfg, const dem::DemParams& params,
+                           const std::vector<dem::Wall>& walls, const TimeStep& ts, DiscInput& in,
+                           DemSystemBuild& out) {
+  Relaxation relaxed;
+  try {
+    if (in.relax_steps > 0) relaxed = relax_lattice(params, walls, ts, in);
+    out.system = std::make_unique<dem::DemSystem>(params);
+    dem::DemSystem& sys = *out.system;
+    sys.particles().reserve(in.discs.size());
+    for (const dem::DiscSpec& d : in.discs) sys.particles().add(d);
+    for (const dem::Wall& w : walls) sys.add_wall(w);
+    if (in.sample) {
+      // The sample's bonds and contact histories on the discs just added (same ids, masses from this
+      // scene's density); time, breaks, forces and wall contacts start afresh.
+      dem::DemState s = sys.state();
+      if (params.bond && in.keep_file_bonds) s.bonds = in.sample->bonds;
+      s.pairs = in.sample->pairs;
+      s.wall_contacts.clear();
+      sys.restore(s, false);
+    }
+    if (in.prepare) {
+      prepare_in_place(cfg, params, walls, in.hex, ts.dt, sys, out);
+    } else if (params.bond && !in.keep_file_bonds) {
+      sys.create_bonds(cfg.real("bond.tolerance"), cfg.string("bond.rest_state") == "initial");
+    }
+  } catch (const std::invalid_argument& e) {
+    throw core::InputError(cfg.filename() + ": " + e.what());
+  }
+  return relaxed;
+}
+
+/// The start-up lines and warnings of the built system.
+void report_system(const Config& cfg, const dem::DemParams& params, const DiscInput& in, double r_min,
+                   const Relaxation& relaxed, const TimeStep& ts, DemSystemBuild& out) {
+  const dem::DemSystem& sys = *out.system;
+  auto& d = out.derived;
+  d.push_back(format("particles = %zu (%s), radii %.6g .. %.6g m, depth %.6g m", sys.particles().size(),
+                     in.generator.c_str(), r_min, sys.particles().max_radius(), params.depth));
+  if (in.generator == "hex-lattice")
+    d.push_back(
+        format("hex lattice: %lld relaxation steps before bonding, largest overlap then %.3g of the smaller "
+               "radius; discs shrunk by up to %.3g m to just touch",
+               static_cast<long long>(in.relax_steps), relaxed.overlap, relaxed.shrunk));
+  d.push_back(
+      format("DEM critical time step 2 sqrt(m_min / k_max) = %.6g s (m_min = %.6g kg, k_max = %.6g N/m)",
+             ts.dt_critical, ts.m_min, ts.k_max));
+  d.push_back(format("DEM time step = %.6g s (%.4g of critical)", ts.dt, ts.dt / ts.dt_critical));
+  d.push_back(format("contact law %s: k_n = %.6g N/m, k_t = %.6g N/m, xi = %.4g, mu = %.4g, no_tension = %s",
+                     dem::contact_law_name(params.contact.law), params.contact.k_n, params.contact.k_t,
+                     params.contact.damping_ratio, params.contact.friction,
+                     params.contact.no_tension ? "true" : "false"));
+  if (params.bond) {
+    const dem::BondModel bm(*params.bond);
+    d.push_back(
+        format("bond law %s: K_n = %.6g N/m, F_bn = %.6g N, delta_1 = %.6g m, delta_2 = %.6g m, bonds = %zu",
+               dem::bond_law_name(params.bond->law), params.bond->k_n, params.bond->tensile_strength,
+               bm.delta_1(), bm.delta_2(), sys.bonds().size()));
+  }
+  if (params.bond && !in.keep_file_bonds && cfg.string("bond.rest_state") == "touching" &&
+      cfg.real("bond.tolerance") > -dem::BondModel(*params.bond).delta_1()) {
+    out.warnings.push_back(
+        format("bond.tolerance %.3g m exceeds |delta_1| = %.3g m: pairs bonded across such a "
+               "gap start beyond the elastic branch (the bond's rest state is touching)",
+               cfg.real("bond.tolerance"), -dem::BondModel(*params.bond).delta_1()));
+  }
+  d.push_back(format("Verlet skin = %.6g m, walls = %zu", params.skin, sys.walls().size()));
+  const double overlap0 = sys.max_relative_overlap();
+  if (overlap0 > 0.05)
+    out.warnings.push_back(format("initial overlaps reach %.3g of the smaller radius", overlap0));
+  if (ts.dt > 0.2 * ts.dt_critical)
+    out.warnings.push_back(
+        format("DEM time step is %.3g of the critical step (> 0.2)", ts.dt / ts.dt_critical));
 }
 
 }  // namespace
@@ -285,300 +555,33 @@ void write_prepared_sample(const DemSystemBuild& build, MPI_Comm comm) {
 DemSystemBuild build_dem_system(const Config& cfg, const std::vector<dem::Wall>* given_walls,
                                 double fluid_density) {
   DemSystemBuild out;
-  // Laws and motion.
   dem::DemParams params;
   params.depth = cfg.real("dem.depth");
-  params.contact.law = dem::contact_law_from_name(cfg.string("contact.model"));
-  params.contact.k_n = cfg.real("contact.k_n");
-  params.contact.k_t = cfg.real("contact.k_t");
-  params.contact.damping_ratio = cfg.real("contact.damping_ratio");
-  params.contact.friction = cfg.real("contact.friction");
-  params.contact.no_tension = cfg.boolean("contact.no_tension");
-  const std::string bond_name = cfg.string("bond.model");
-  if (bond_name == "none") {
-    for (const char* key :
-         {"bond.k_n", "bond.k_t", "bond.tensile_strength", "bond.shear_strength", "bond.shear_friction",
-          "bond.softening_ratio", "bond.damping_ratio", "bond.tolerance", "bond.rest_state"})
-      cfg.explain_unused(key, "bond.model is 'none'");
-  } else {
-    dem::BondParams b;
-    b.law = dem::bond_law_from_name(bond_name);
-    b.k_n = cfg.real("bond.k_n");
-    b.k_t = cfg.real("bond.k_t");
-    b.tensile_strength = cfg.real("bond.tensile_strength");
-    if (cfg.given("bond.shear_strength")) b.shear_strength = cfg.real("bond.shear_strength");
-    b.shear_friction = cfg.real("bond.shear_friction");
-    b.softening_ratio = cfg.real("bond.softening_ratio");
-    b.damping_ratio = cfg.real("bond.damping_ratio");
-    params.bond = b;
-  }
-  // With a fluid that carries no hydrostatic gradient the discs feel gravity less buoyancy (SPEC §5.1):
-  // g_eff = (1 - rho_f / rho_s) g.
-  const double buoyancy = 1.0 - fluid_density / cfg.real("particles.density");
-  params.motion.gravity =
-      dem::Vec2{buoyancy * cfg.real("dem.gravity_x"), buoyancy * cfg.real("dem.gravity_y")};
-  params.motion.damping = cfg.real("dem.damping");
-  params.motion.rotational_damping = cfg.real("dem.rotational_damping");
+  params.contact = read_contact_law(cfg);
+  params.bond = read_bond_law(cfg);
+  params.motion = read_motion(cfg, fluid_density);
 
-  // Particles.
-  const double density = cfg.real("particles.density");
-  const std::string generator = cfg.string("particles.generator");
-  static constexpr const char* kListKeys[] = {"particles.x",          "particles.y",
-                                              "particles.radius",     "particles.velocity_x",
-                                              "particles.velocity_y", "particles.angular_velocity",
-                                              "particles.fixed"};
-  static constexpr const char* kHexKeys[] = {
-      "particles.count", "particles.radius_min", "particles.radius_max", "particles.region",
-      "particles.hole",  "particles.seed",       "particles.relax_steps"};
-  const std::string why = "particles.generator is '" + generator + "'";
-  if (generator != "list")
-    for (const char* key : kListKeys) cfg.explain_unused(key, why);
-  if (generator != "hex-lattice")
-    for (const char* key : kHexKeys) cfg.explain_unused(key, why);
-  if (generator != "checkpoint") {
-    cfg.explain_unused("particles.file", why);
-    cfg.explain_unused("particles.file_bonds", why);
-  }
-  const bool keep_file_bonds = generator == "checkpoint" && cfg.string("particles.file_bonds") == "keep";
-  if (keep_file_bonds && bond_name != "none") {
-    for (const char* key : {"bond.tolerance", "bond.rest_state"})
-      cfg.explain_unused(key, "particles.file_bonds is 'keep' (the bonds come from particles.file)");
-  }
-  const bool prepare = cfg.string("preparation.type") == "consolidate";
-  if (!prepare) {
-    for (const char* key : {"preparation.confining_stress", "preparation.damping",
-                            "preparation.consolidation_time", "preparation.shrink_time",
-                            "preparation.settle_time", "preparation.sample_file", "preparation.bond_after"})
-      cfg.explain_unused(key, "preparation.type is 'none'");
-  } else {
-    if (generator != "hex-lattice")
-      cfg.fail("preparation.type",
-               "a preparation starts from a generated packing (particles.generator = "
-               "\"hex-lattice\"); a prepared sample is read with \"checkpoint\"");
-    if (!cfg.given("particles.hole"))
-      cfg.fail("preparation.type",
-               "the preparation holds the cavity particles.hole open: give particles.hole");
-  }
-  std::vector<dem::DiscSpec> discs;
-  std::optional<dem::DemState> sample;  // generator checkpoint: the file's state
-  dem::HexPackingParams hex;
-  std::int64_t relax_steps = 0;
-  double relaxed_overlap = 0.0, shrunk = 0.0;
-  if (generator == "list") {
-    discs = listed_discs(cfg, density);
-  } else if (generator == "checkpoint") {
-    const std::string file = cfg.string("particles.file");
-    try {
-      sample = run::dem_state_from_group(io::read_array_group(file, "dem"));
-    } catch (const core::IoError& e) {
-      throw core::IoError(cfg.where("particles.file") + ": key 'particles.file': " + e.what());
-    } catch (const std::invalid_argument& e) {
-      throw core::IoError(cfg.where("particles.file") + ": key 'particles.file': '" + file +
-                          "': " + e.what());
-    }
-    for (std::size_t i = 0; i < sample->id.size(); ++i) {
-      const std::uint32_t flags = sample->flags[i] & dem::kFixed;  // ghosts do not travel
-      discs.push_back(dem::DiscSpec{sample->id[i], sample->x[i], sample->y[i], sample->radius[i], density,
-                                    sample->vx[i], sample->vy[i], sample->omega[i], sample->theta[i], flags});
-    }
-    if (discs.empty()) cfg.fail("particles.file", "'" + file + "' holds no particles");
-  } else {
-    hex.count = cfg.integer("particles.count");
-    hex.radius_min = cfg.real("particles.radius_min");
-    hex.radius_max = cfg.real("particles.radius_max");
-    if (hex.radius_max < hex.radius_min) cfg.fail("particles.radius_max", "must be >= particles.radius_min");
-    const std::vector<double> region = detail::fixed_list(cfg, "particles.region", 4);
-    hex.x_min = region[0];
-    hex.y_min = region[1];
-    hex.x_max = region[2];
-    hex.y_max = region[3];
-    if (!(hex.x_max > hex.x_min && hex.y_max > hex.y_min))
-      cfg.fail("particles.region", "needs x_min < x_max and y_min < y_max");
-    if (cfg.given("particles.hole")) {
-      const std::vector<double> hole = detail::fixed_list(cfg, "particles.hole", 3);
-      if (!(hole[2] > 0.0)) cfg.fail("particles.hole", "the radius must be positive");
-      hex.hole = true;
-      hex.hole_x = hole[0];
-      hex.hole_y = hole[1];
-      hex.hole_radius = hole[2];
-    }
-    hex.seed = static_cast<std::uint64_t>(cfg.integer("particles.seed"));
-    hex.density = density;
-    relax_steps = cfg.integer("particles.relax_steps");
-    try {
-      discs = dem::hex_packing(hex);
-    } catch (const std::invalid_argument& e) {
-      cfg.fail("particles.count", e.what());
-    }
-  }
+  DiscInput in = read_discs(cfg, params.bond.has_value());
   double r_min = std::numeric_limits<double>::infinity(), m_min = r_min;
-  for (const dem::DiscSpec& d : discs) {
+  for (const dem::DiscSpec& d : in.discs) {
     r_min = std::min(r_min, d.radius);
-    m_min = std::min(m_min, density * std::numbers::pi * d.radius * d.radius * params.depth);
+    m_min = std::min(m_min, in.density * std::numbers::pi * d.radius * d.radius * params.depth);
   }
   params.skin = cfg.real("dem.skin_ratio") * r_min;
 
-  // Walls.
-  std::vector<dem::Wall> walls;
-  if (given_walls != nullptr) {
-    walls = *given_walls;
-  } else if (cfg.given("walls.box")) {
-    const std::vector<double> b = detail::fixed_list(cfg, "walls.box", 4);
-    if (!(b[2] > b[0] && b[3] > b[1])) cfg.fail("walls.box", "needs x_min < x_max and y_min < y_max");
-    walls = dem::box_walls(b[0], b[1], b[2], b[3]);
-    for (const dem::DiscSpec& d : discs) {
-      if (d.x <= b[0] || d.x >= b[2] || d.y <= b[1] || d.y >= b[3])
-        cfg.fail("walls.box", format("particle %lld (centre %g, %g m) lies outside the box",
-                                     static_cast<long long>(d.id), d.x, d.y));
-    }
-  }
-  // The cavity's circular constraint, optionally shrinking away.
-  std::function<void(dem::DemSystem&)> control;
-  if (given_walls == nullptr && cfg.given("walls.cavity")) {
-    const std::vector<double> c = detail::fixed_list(cfg, "walls.cavity", 3);
-    if (!(c[2] > 0.0)) cfg.fail("walls.cavity", "the radius must be positive");
-    const dem::Vec2 centre{c[0], c[1]};
-    const double r0 = c[2];
-    for (const dem::DiscSpec& d : discs) {
-      if (std::hypot(d.x - c[0], d.y - c[1]) < r0)
-        cfg.fail("walls.cavity", format("particle %lld (centre %g, %g m) lies inside the cavity",
-                                        static_cast<long long>(d.id), d.x, d.y));
-    }
-    walls.push_back(dem::Wall::circle(centre, r0));
-    if (cfg.given("walls.cavity_shrink")) {
-      const std::vector<double> t = detail::fixed_list(cfg, "walls.cavity_shrink", 2);
-      if (!(t[0] >= 0.0 && t[1] > t[0])) cfg.fail("walls.cavity_shrink", "needs 0 <= t_start < t_end");
-      const std::size_t index = walls.size() - 1;
-      const double t0 = t[0], t1 = t[1], rate = -r0 / (t1 - t0);
-      auto gone = std::make_shared<bool>(false);
-      control = [=](dem::DemSystem& sys) {
-        // The radius over the coming step, from its start time.
-        const double time = sys.time();
-        if (*gone || time < t0) return;
-        if (time >= t1) {
-          sys.set_wall(index, dem::Wall::circle(centre, 0.0));
-          *gone = true;
-          return;
-        }
-        sys.set_wall(index, dem::Wall::circle(centre, r0 * (t1 - time) / (t1 - t0), rate));
-      };
-      out.derived.push_back(
-          format("cavity wall: centre (%g, %g) m, R = %g m, shrinking to 0 over [%g, %g] s "
-                 "(%.4g m/s)",
-                 c[0], c[1], r0, t0, t1, -rate));
-    } else {
-      out.derived.push_back(format("cavity wall: centre (%g, %g) m, R = %g m", c[0], c[1], r0));
-    }
-  } else if (given_walls == nullptr) {
-    cfg.explain_unused("walls.cavity_shrink", "walls.cavity is not given");
-  }
-  out.control = control;
+  std::vector<dem::Wall> walls = read_walls(cfg, given_walls, in.discs);
+  if (given_walls == nullptr) out.control = read_cavity(cfg, in.discs, walls, out);
 
-  // Time step: from the critical step of the stiffest law and the lightest disc (kinematic ones included).
-  double k_max = std::max(params.contact.k_n, params.contact.k_t);
-  if (params.bond) k_max = std::max({k_max, params.bond->k_n, params.bond->k_t});
-  const double dt_critical = 2.0 * std::sqrt(m_min / k_max);
-  double dt;
-  if (cfg.given("dem.dt")) {
-    dt = cfg.real("dem.dt");
-    cfg.explain_unused("dem.time_step_safety", "dem.dt is given");
-    if (dt > dt_critical) cfg.fail("dem.dt", format("exceeds the critical time step %.4g s", dt_critical));
-  } else {
-    dt = cfg.real("dem.time_step_safety") * dt_critical;
-  }
-
-  // Build: relax the generated lattice (frictionless, no gravity, no bonds), then the real system.
-  try {
-    if (relax_steps > 0) {
-      dem::DemParams relax = params;
-      relax.bond.reset();
-      relax.contact.k_t = 0.0;
-      relax.contact.friction = 0.0;
-      relax.contact.no_tension = true;
-      relax.motion = dem::MotionParams{};
-      dem::DemSystem prep(relax);
-      prep.particles().reserve(discs.size());
-      for (const dem::DiscSpec& d : discs) prep.particles().add(d);
-      for (const dem::Wall& w : walls) prep.add_wall(w);
-      // Steepest descent is stable up to about dt^2 k / m = 0.5: a quarter of the critical step is safe for
-      // every disc (the critical step is set by the lightest).
-      dem::relax_overlaps(prep, relax_steps, 0.25 * dt_critical);
-      relaxed_overlap = prep.max_relative_overlap();
-      const dem::ParticleStore& q = prep.particles();
-      for (std::size_t i = 0; i < discs.size(); ++i) {
-        discs[i].x = q.x[i];
-        discs[i].y = q.y[i];
-      }
-      shrunk = dem::shrink_to_touch(discs, walls);
-    }
-    out.system = std::make_unique<dem::DemSystem>(params);
-    dem::DemSystem& sys = *out.system;
-    sys.particles().reserve(discs.size());
-    for (const dem::DiscSpec& d : discs) sys.particles().add(d);
-    for (const dem::Wall& w : walls) sys.add_wall(w);
-    if (sample) {
-      // The sample's bonds and contact histories on the discs just added (same ids, masses from this
-      // scene's density); time, breaks, forces and wall contacts start afresh.
-      dem::DemState s = sys.state();
-      if (params.bond && keep_file_bonds) s.bonds = sample->bonds;
-      s.pairs = sample->pairs;
-      s.wall_contacts.clear();
-      sys.restore(s, false);
-    }
-    if (prepare) {
-      prepare_in_place(cfg, params, walls, hex, dt, sys, out);
-    } else if (params.bond && !keep_file_bonds) {
-      sys.create_bonds(cfg.real("bond.tolerance"), cfg.string("bond.rest_state") == "initial");
-    }
-  } catch (const std::invalid_argument& e) {
-    throw core::InputError(cfg.filename() + ": " + e.what());
-  }
-  const dem::DemSystem& sys = *out.system;
-  auto& d = out.derived;
-  d.push_back(format("particles = %zu (%s), radii %.6g .. %.6g m, depth %.6g m", sys.particles().size(),
-                     generator.c_str(), r_min, sys.particles().max_radius(), params.depth));
-  if (generator == "hex-lattice")
-    d.push_back(
-        format("hex lattice: %lld relaxation steps before bonding, largest overlap then %.3g of the smaller "
-               "radius; discs shrunk by up to %.3g m to just touch",
-               static_cast<long long>(relax_steps), relaxed_overlap, shrunk));
-  d.push_back(
-      format("DEM critical time step 2 sqrt(m_min / k_max) = %.6g s (m_min = %.6g kg, k_max = %.6g N/m)",
-             dt_critical, m_min, k_max));
-  d.push_back(format("DEM time step = %.6g s (%.4g of critical)", dt, dt / dt_critical));
-  d.push_back(format("contact law %s: k_n = %.6g N/m, k_t = %.6g N/m, xi = %.4g, mu = %.4g, no_tension = %s",
-                     dem::contact_law_name(params.contact.law), params.contact.k_n, params.contact.k_t,
-                     params.contact.damping_ratio, params.contact.friction,
-                     params.contact.no_tension ? "true" : "false"));
-  if (params.bond) {
-    const dem::BondModel bm(*params.bond);
-    d.push_back(
-        format("bond law %s: K_n = %.6g N/m, F_bn = %.6g N, delta_1 = %.6g m, delta_2 = %.6g m, bonds = %zu",
-               dem::bond_law_name(params.bond->law), params.bond->k_n, params.bond->tensile_strength,
-               bm.delta_1(), bm.delta_2(), sys.bonds().size()));
-  }
-  if (params.bond && !keep_file_bonds && cfg.string("bond.rest_state") == "touching" &&
-      cfg.real("bond.tolerance") > -dem::BondModel(*params.bond).delta_1()) {
-    out.warnings.push_back(
-        format("bond.tolerance %.3g m exceeds |delta_1| = %.3g m: pairs bonded across such a "
-               "gap start beyond the elastic branch (the bond's rest state is touching)",
-               cfg.real("bond.tolerance"), -dem::BondModel(*params.bond).delta_1()));
-  }
-  d.push_back(format("Verlet skin = %.6g m, walls = %zu", params.skin, sys.walls().size()));
-  const double overlap0 = sys.max_relative_overlap();
-  if (overlap0 > 0.05)
-    out.warnings.push_back(format("initial overlaps reach %.3g of the smaller radius", overlap0));
-  if (dt > 0.2 * dt_critical)
-    out.warnings.push_back(
-        format("DEM time step is %.3g of the critical step (> 0.2, SPEC §5.1)", dt / dt_critical));
-  out.dt = dt;
-  out.dt_critical = dt_critical;
+  const TimeStep ts = read_time_step(cfg, params, m_min);
+  const Relaxation relaxed = assemble_system(cfg, params, walls, ts, in, out);
+  report_system(cfg, params, in, r_min, relaxed, ts, out);
+  out.dt = ts.dt;
+  out.dt_critical = ts.dt_critical;
   return out;
 }
 
-DemScene build_dem_scene(const Config& cfg, MPI_Comm comm) {
+Scene build_dem_scene(const Config& cfg, MPI_Comm comm) {
   // Replicated: every rank builds the same system (rank 0 writes a prepared sample).
-  DemScene scene;
   static constexpr const char* kFluidSections[] = {"domain.", "fluid.",   "time.",      "boundary.",
                                                    "sponge.", "initial.", "obstacles.", "coupling."};
   detail::explain_unused_sections(cfg, input_schema(), kFluidSections, "scene.type is 'dem'");
@@ -589,24 +592,24 @@ DemScene build_dem_scene(const Config& cfg, MPI_Comm comm) {
   }
   DemSystemBuild built = build_dem_system(cfg, nullptr, 0.0);
   write_prepared_sample(built, comm);
-  scene.system = std::move(built.system);
-  scene.control = built.control;
-  const dem::DemSystem& sys = *scene.system;
+  Scene scene;
+  scene.particles = std::shared_ptr<dem::DemSystem>(std::move(built.system));
+  dem::DemSystem& sys = *scene.particles;
   const double dt = built.dt;
-
-  // Run settings.
-  run::DemRunSettings& rs = scene.settings;
-  rs.dt = dt;
+  run::LoopSettings& rs = scene.settings;
   detail::read_loop_settings(cfg, dt, rs);
-  rs.max_overlap_ratio = cfg.real("dem.max_overlap");
+  const double max_overlap = cfg.real("dem.max_overlap");
 
   // Analysis.
   const std::string analysis = cfg.string("analysis.type");
   if (analysis == "dem-collision") {
-    scene.analysis = collision_analysis(cfg, sys, dt);
+    if (sys.particles().size() != 2) cfg.fail("analysis.type", "dem-collision needs exactly two particles");
+    scene.plan.analysis = analysis::dem_collision(sys, dt);
   } else if (analysis == "bond-tension") {
     if (!sys.params().bond) cfg.fail("analysis.type", "bond-tension needs a bond model (bond.model)");
-    scene.analysis = tension_analysis(cfg, sys);
+    if (sys.particles().size() != 2 || sys.bonds().size() != 1)
+      cfg.fail("analysis.type", "bond-tension needs exactly two particles and one bond between them");
+    scene.plan.analysis = analysis::bond_tension(sys);
   } else if (analysis != "none") {
     cfg.fail("analysis.type", "'" + analysis +
                                   "' is an analysis of fluid scenes; dem scenes offer none, "
@@ -616,7 +619,17 @@ DemScene build_dem_scene(const Config& cfg, MPI_Comm comm) {
   cfg.check_all_used();
   rs.config_text = cfg.resolved();
 
-  // Derived quantities (SPEC §2) and warnings.
+  run::StepPieces pieces;
+  pieces.dem = &sys;
+  pieces.dem_dt = dt;
+  pieces.dem_control = built.control;
+  pieces.track = scene.plan.analysis.track;
+  scene.plan.step = run::time_step(pieces);
+  scene.monitor =
+      std::make_unique<run::DemMonitor>(sys, comm, dt, rs.output_dir, rs.config_text, max_overlap);
+  scene.title = "DEM scene (replicated on every rank)";
+
+  // Derived quantities and warnings.
   scene.derived = std::move(built.derived);
   scene.warnings = std::move(built.warnings);
   auto& d = scene.derived;

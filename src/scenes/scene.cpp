@@ -8,9 +8,12 @@
 #include <optional>
 
 #include "alternatives.hpp"
+#include "bplbm/analysis/flow.hpp"
 #include "bplbm/core/error.hpp"
 #include "bplbm/core/log.hpp"
+#include "bplbm/run/time_step.hpp"
 #include "bplbm/scenes/coupled.hpp"
+#include "bplbm/scenes/dem_scene.hpp"
 #include "bplbm/scenes/obstacles.hpp"
 #include "bplbm/scenes/schema.hpp"
 #include "bplbm/scenes/wellbore.hpp"
@@ -23,13 +26,9 @@ using core::format;
 
 using detail::pick_alternative;
 
+// The schema has checked the name against the same table.
 lbm::SideType side_type(const std::string& name) {
-  if (name == "periodic") return lbm::SideType::kPeriodic;
-  if (name == "wall") return lbm::SideType::kWall;
-  if (name == "pressure") return lbm::SideType::kPressure;
-  if (name == "velocity") return lbm::SideType::kVelocity;
-  if (name == "parabolic") return lbm::SideType::kParabolic;
-  return lbm::SideType::kOutflow;
+  return core::value_of(lbm::kSideTypes, name, "boundary type");
 }
 
 struct Geometry {
@@ -77,7 +76,8 @@ SideInput read_side(const Config& cfg, lbm::Side side, const Geometry& geo, cons
   }
 
   if (in.spec.type == lbm::SideType::kPressure)
-    in.spec.equilibrium = cfg.string(p + "pressure_scheme") == "equilibrium";
+    in.spec.equilibrium = core::value_of(lbm::kPressureSchemes, cfg.string(p + "pressure_scheme"),
+                                         "pressure scheme") == lbm::PressureScheme::kEquilibrium;
   switch (in.spec.type) {
     case lbm::SideType::kPressure:
       if (cfg.given(p + "pressure_schedule")) {
@@ -119,13 +119,13 @@ lbm::CollisionModel read_collision(const Config& cfg, double tau) {
   for (const char* key : {"fluid.trt_magic", "fluid.mrt_s_e", "fluid.mrt_s_eps", "fluid.mrt_s_q"}) {
     cfg.explain_unused(key, reason);
   }
-  if (name == "bgk") return lbm::Bgk{1.0 / tau};
+  const lbm::CollisionOperator op = core::value_of(lbm::kCollisionOperators, name, "collision operator");
+  if (op == lbm::CollisionOperator::kBgk) return lbm::Bgk{1.0 / tau};
   const double magic = cfg.real("fluid.trt_magic");
   const lbm::Trt trt = lbm::Trt::from_tau(tau, magic);
-  if (name == "trt") return trt;
-  // s_q: given; else from a given magic parameter (walls half-way for any viscosity); else 1.2. Measured on
-  // inputs/paper-cylinder.cfg (tau = 0.5001): the magic rule (s_q -> 0) blows up within 0.01 s, Lallemand &
-  // Luo's 1.9 completes with a noisy wake (cd 13.7), 1.2 gives a clean one (cd 2.83, St 0.239).
+  if (op == lbm::CollisionOperator::kTrt) return trt;
+  // s_q: given; else from a given magic parameter (walls half-way for any viscosity); else 1.2, the value
+  // that keeps the paper's cylinder at tau = 0.5001 stable with a clean wake (docs/paper-cylinder.md).
   if (cfg.given("fluid.mrt_s_q") && cfg.given("fluid.trt_magic")) {
     cfg.fail("fluid.trt_magic", "give either fluid.trt_magic or fluid.mrt_s_q for MRT, not both");
   }
@@ -133,18 +133,6 @@ lbm::CollisionModel read_collision(const Config& cfg, double tau) {
                      : cfg.given("fluid.trt_magic") ? trt.omega_minus
                                                     : 1.2;
   return lbm::Mrt{cfg.real("fluid.mrt_s_e"), cfg.real("fluid.mrt_s_eps"), s_q, 1.0 / tau};
-}
-
-/// Reduces a sum over ranks.
-double sum_all(double v, MPI_Comm comm) {
-  double r = 0.0;
-  MPI_Allreduce(&v, &r, 1, MPI_DOUBLE, MPI_SUM, comm);
-  return r;
-}
-double max_all(double v, MPI_Comm comm) {
-  double r = 0.0;
-  MPI_Allreduce(&v, &r, 1, MPI_DOUBLE, MPI_MAX, comm);
-  return r;
 }
 
 /// The pressure [Pa] a scheduled side holds over the step starting at t: stage k = floor(t / interval)
@@ -159,14 +147,61 @@ double held_pressure(const std::vector<double>& pascals, double interval, double
   return before + (pascals[stage] - before) * std::max(0.0, into) / ramp;
 }
 
-}  // namespace
+struct TimeInput {
+  double nu = 0.0, rho0 = 0.0, tau = 0.0, dt = 0.0;  // [m^2/s], [kg/m^3], -, [s]
+};
 
-Scene build_scene(const Config& cfg, MPI_Comm comm) {
-  Scene scene;
-  // Keys that only DEM scenes read; and the keys every fluid scene needs (declared optional in the schema
-  // because DEM scenes have no lattice), all reported at once.
-  // Coupled scenes (moving particles) read the DEM's sections too, and take the DEM walls from the sides.
-  const bool coupled = cfg.string("scene.type") == "coupled";
+/// The sides of a lattice scene and how they pair up.
+struct SidesInput {
+  lbm::SideSpecs specs;
+  std::array<SideInput, 4> in;
+  bool px = false, py = false, walls_y = false;  // periodic along x, along y; walls at bottom and top
+};
+
+struct InitialInput {
+  std::string type;
+  double u0 = 0.0;  // taylor-green, poiseuille [m/s]
+  double pulse_p = 0.0, pulse_r = 1.0, pulse_x = 0.0, pulse_y = 0.0;
+  double uix = 0.0, uiy = 0.0;  // uniform [m/s]
+};
+
+struct ScheduleInput {
+  double interval = 0.0, ramp = 0.0;  // [s]; interval 0: no side follows a schedule
+};
+
+struct SpongeInput {
+  std::string side = "none";
+  double length = 0.0, strength = 0.0;
+  lbm::Sponge sponge;
+};
+
+/// Everything a fluid or coupled scene reads from the input.
+struct FluidSceneInput {
+  bool coupled = false;
+  Geometry geo{};
+  TimeInput time;
+  core::Units units;
+  lbm::FluidParams params;
+  double ax = 0.0, ay = 0.0;  // body acceleration [m/s^2]
+  SidesInput sides;
+  run::LoopSettings loop;
+  double max_lattice_velocity = 0.3;
+  InitialInput initial;
+  double expected_speed = 0.0, max_dp = 0.0;  // [m/s], [Pa]: for the Mach number and density estimates
+  std::optional<CoupledSetup> coupled_setup;
+  Obstacles obstacles;
+  analysis::CylinderParams cylinder;
+  std::string analysis;
+  analysis::WellboreParams wellbore;
+  ScheduleInput schedule;
+  double ramp_time = 0.0;  // [s]
+  SpongeInput sponge;
+  std::vector<std::string> derived, warnings;
+};
+
+/// Keys of the DEM's sections that a fluid scene must not give, the keys every lattice scene needs, and
+/// square cells.
+Geometry read_geometry(const Config& cfg, bool coupled) {
   static constexpr const char* kDemSections[] = {"particles.", "contact.", "bond.",
                                                  "dem.",       "walls.",   "preparation."};
   if (coupled) {
@@ -177,19 +212,17 @@ Scene build_scene(const Config& cfg, MPI_Comm comm) {
   } else {
     detail::explain_unused_sections(cfg, input_schema(), kDemSections, "scene.type is 'fluid'");
   }
-  {
-    std::string missing;
-    for (const char* key :
-         {"domain.nx", "domain.ny", "domain.length_x", "domain.length_y", "fluid.viscosity",
-          "boundary.left.type", "boundary.right.type", "boundary.bottom.type", "boundary.top.type"}) {
-      if (!cfg.given(key)) {
-        missing += std::string(missing.empty() ? "" : "\n") + cfg.filename() + ": key '" + key +
-                   "': required but not given (set it in the file or with --set)";
-      }
+  std::string missing;
+  for (const char* key :
+       {"domain.nx", "domain.ny", "domain.length_x", "domain.length_y", "fluid.viscosity",
+        "boundary.left.type", "boundary.right.type", "boundary.bottom.type", "boundary.top.type"}) {
+    if (!cfg.given(key)) {
+      missing += std::string(missing.empty() ? "" : "\n") + cfg.filename() + ": key '" + key +
+                 "': required but not given (set it in the file or with --set)";
     }
-    if (!missing.empty()) throw core::InputError(missing);
   }
-  // Geometry: square cells, h = length / cells.
+  if (!missing.empty()) throw core::InputError(missing);
+  // Square cells, h = length / cells.
   Geometry geo{cfg.integer("domain.nx"), cfg.integer("domain.ny"), 0.0, cfg.real("domain.length_x"),
                cfg.real("domain.length_y")};
   geo.h = geo.lx / static_cast<double>(geo.nx);
@@ -198,365 +231,338 @@ Scene build_scene(const Config& cfg, MPI_Comm comm) {
     cfg.fail("domain.ny",
              format("cells must be square: length_y / ny = %.9g m but length_x / nx = %.9g m", hy, geo.h));
   }
+  return geo;
+}
 
-  // Time step and relaxation time.
-  const double nu = cfg.real("fluid.viscosity");
-  const double rho0 = cfg.real("fluid.density");
-  double tau, dt;
+/// Time step and relaxation time: from fluid.tau or time.dt, nu = c_s^2 (tau - 1/2) dt.
+TimeInput read_time(const Config& cfg, const Geometry& geo) {
+  TimeInput t;
+  t.nu = cfg.real("fluid.viscosity");
+  t.rho0 = cfg.real("fluid.density");
   if (pick_alternative(cfg, "fluid.tau", "time.dt") == "fluid.tau") {
-    tau = cfg.real("fluid.tau");
-    dt = core::Units::dt_from_tau(tau, nu, geo.h);
+    t.tau = cfg.real("fluid.tau");
+    t.dt = core::Units::dt_from_tau(t.tau, t.nu, geo.h);
   } else {
-    dt = cfg.real("time.dt");
-    tau = 0.5 + 3.0 * nu * dt / (geo.h * geo.h);
+    t.dt = cfg.real("time.dt");
+    t.tau = 0.5 + 3.0 * t.nu * t.dt / (geo.h * geo.h);
   }
-  scene.units = core::Units{geo.h, dt, rho0};
-  const core::Units& units = scene.units;
-  const double cs2 = units.cs2_si();
-  const double h = geo.h;
+  return t;
+}
 
-  lbm::FluidParams params;
-  params.collision = read_collision(cfg, tau);
-  const double ax = cfg.real("fluid.acceleration_x"), ay = cfg.real("fluid.acceleration_y");
-  params.force_x = units.acceleration_to_lattice(ax);  // force density rho a with rho = 1 (lattice)
-  params.force_y = units.acceleration_to_lattice(ay);
-
-  // Boundaries.
-  lbm::SideSpecs sides;
-  std::array<SideInput, 4> side_in;
-  for (int s = 0; s < 4; ++s) {
-    side_in[s] = read_side(cfg, static_cast<lbm::Side>(s), geo, units);
-    sides[s] = side_in[s].spec;
+SidesInput read_sides(const Config& cfg, const Geometry& geo, const core::Units& units, double ax,
+                      double ay) {
+  SidesInput s;
+  for (int k = 0; k < 4; ++k) {
+    s.in[k] = read_side(cfg, static_cast<lbm::Side>(k), geo, units);
+    s.specs[k] = s.in[k].spec;
   }
-  const bool px = sides[0].type == lbm::SideType::kPeriodic, py = sides[2].type == lbm::SideType::kPeriodic;
-  const bool walls_y = sides[2].type == lbm::SideType::kWall && sides[3].type == lbm::SideType::kWall;
-  if (px != (sides[1].type == lbm::SideType::kPeriodic)) {
+  const auto& sides = s.specs;
+  s.px = sides[0].type == lbm::SideType::kPeriodic;
+  s.py = sides[2].type == lbm::SideType::kPeriodic;
+  s.walls_y = sides[2].type == lbm::SideType::kWall && sides[3].type == lbm::SideType::kWall;
+  if (s.px != (sides[1].type == lbm::SideType::kPeriodic)) {
     cfg.fail(sides[0].type == lbm::SideType::kPeriodic ? "boundary.right.type" : "boundary.left.type",
              "left and right must both be periodic or neither");
   }
-  if (py != (sides[3].type == lbm::SideType::kPeriodic)) {
+  if (s.py != (sides[3].type == lbm::SideType::kPeriodic)) {
     cfg.fail(sides[2].type == lbm::SideType::kPeriodic ? "boundary.top.type" : "boundary.bottom.type",
              "bottom and top must both be periodic or neither");
   }
-
   // Zou–He nodes reconstruct from the raw populations and would ignore the half-force velocity shift of Guo
   // forcing: refuse the combination rather than give an inconsistent boundary.
   if (ax != 0.0 || ay != 0.0) {
-    for (int s = 0; s < 4; ++s) {
-      const lbm::SideType t = sides[s].type;
+    for (int k = 0; k < 4; ++k) {
+      const lbm::SideType t = sides[k].type;
       if (t == lbm::SideType::kPressure || t == lbm::SideType::kVelocity || t == lbm::SideType::kParabolic) {
         cfg.fail(ax != 0.0 ? "fluid.acceleration_x" : "fluid.acceleration_y",
                  format("a body force together with a %s boundary (boundary.%s) is not supported yet",
-                        lbm::side_type_name(t), lbm::side_name(static_cast<lbm::Side>(s))));
+                        lbm::side_type_name(t), lbm::side_name(static_cast<lbm::Side>(k))));
       }
     }
   }
+  return s;
+}
 
-  // Run settings.
-  run::RunSettings& rs = scene.settings;
-  detail::read_loop_settings(cfg, dt, rs);
-  rs.max_lattice_velocity = cfg.real("run.max_lattice_velocity");
-
-  // Initial state.
-  const std::string init = cfg.string("initial.type");
-  {
-    const std::string reason = "initial.type is '" + init + "'";
-    for (const char* key : {"initial.velocity_x", "initial.velocity_y", "initial.velocity",
-                            "initial.pressure", "initial.radius", "initial.x", "initial.y"}) {
-      cfg.explain_unused(key, reason);
-    }
+/// initial.*, and what the initial state adds to the expected speed and pressure differences.
+InitialInput read_initial(const Config& cfg, FluidSceneInput& in) {
+  InitialInput init;
+  init.type = cfg.string("initial.type");
+  const std::string reason = "initial.type is '" + init.type + "'";
+  for (const char* key : {"initial.velocity_x", "initial.velocity_y", "initial.velocity", "initial.pressure",
+                          "initial.radius", "initial.x", "initial.y"}) {
+    cfg.explain_unused(key, reason);
   }
-  double expected_speed = 0.0;  // m/s, for the Mach number estimate
-  double max_dp = 0.0;          // Pa, for the density variation estimate
-  for (const SideInput& s : side_in) expected_speed = std::max(expected_speed, s.speed_m_s);
+  const Geometry& geo = in.geo;
+  if (init.type == "uniform") {
+    init.uix = cfg.real("initial.velocity_x");
+    init.uiy = cfg.real("initial.velocity_y");
+    in.expected_speed = std::max(in.expected_speed, std::hypot(init.uix, init.uiy));
+  } else if (init.type == "taylor-green") {
+    if (!in.sides.px || !in.sides.py) cfg.fail("initial.type", "taylor-green needs all four sides periodic");
+    if (std::abs(geo.lx - geo.ly) > 1e-12 * geo.lx)
+      cfg.fail("initial.type", "taylor-green needs a square domain");
+    init.u0 = cfg.real("initial.velocity");
+    in.expected_speed = std::max(in.expected_speed, init.u0);
+    in.max_dp = std::max(in.max_dp, 0.5 * in.time.rho0 * init.u0 * init.u0);
+  } else if (init.type == "poiseuille") {
+    if (!in.sides.walls_y) cfg.fail("initial.type", "poiseuille needs wall bottom and top sides");
+    init.u0 = cfg.real("initial.velocity");
+    in.expected_speed = std::max(in.expected_speed, init.u0);
+  } else if (init.type == "pulse") {
+    init.pulse_p = cfg.real("initial.pressure");
+    init.pulse_r = cfg.real("initial.radius");
+    init.pulse_x = cfg.real("initial.x");
+    init.pulse_y = cfg.real("initial.y");
+    in.max_dp = std::max(in.max_dp, std::abs(init.pulse_p));
+  }
+  return init;
+}
+
+/// The sides' contributions to the expected speed and pressure differences (before the initial state's).
+void estimate_from_sides(FluidSceneInput& in) {
+  const auto& sides = in.sides.specs;
+  const auto& side_in = in.sides.in;
+  for (const SideInput& s : side_in) in.expected_speed = std::max(in.expected_speed, s.speed_m_s);
   for (int a = 0; a < 4; ++a) {
     for (int b = 0; b < 4; ++b) {
       if (sides[a].type == lbm::SideType::kPressure && sides[b].type == lbm::SideType::kPressure) {
         for (double pa : side_in[a].pressures())
-          for (double pb : side_in[b].pressures()) max_dp = std::max(max_dp, std::abs(pa - pb));
+          for (double pb : side_in[b].pressures()) in.max_dp = std::max(in.max_dp, std::abs(pa - pb));
       }
     }
     if (sides[a].type == lbm::SideType::kPressure)
-      for (double pa : side_in[a].pressures()) max_dp = std::max(max_dp, std::abs(pa));
+      for (double pa : side_in[a].pressures()) in.max_dp = std::max(in.max_dp, std::abs(pa));
   }
-  const double k_tg = 2.0 * std::numbers::pi / geo.lx;
-  double u0 = 0.0, pulse_p = 0.0, pulse_r = 1.0, pulse_x = 0.0, pulse_y = 0.0, uix = 0.0, uiy = 0.0;
-  if (init == "uniform") {
-    uix = cfg.real("initial.velocity_x");
-    uiy = cfg.real("initial.velocity_y");
-    expected_speed = std::max(expected_speed, std::hypot(uix, uiy));
-  } else if (init == "taylor-green") {
-    if (!px || !py) cfg.fail("initial.type", "taylor-green needs all four sides periodic");
-    if (std::abs(geo.lx - geo.ly) > 1e-12 * geo.lx)
-      cfg.fail("initial.type", "taylor-green needs a square domain");
-    u0 = cfg.real("initial.velocity");
-    expected_speed = std::max(expected_speed, u0);
-    max_dp = std::max(max_dp, 0.5 * rho0 * u0 * u0);
-  } else if (init == "poiseuille") {
-    if (!walls_y) cfg.fail("initial.type", "poiseuille needs wall bottom and top sides");
-    u0 = cfg.real("initial.velocity");
-    expected_speed = std::max(expected_speed, u0);
-  } else if (init == "pulse") {
-    pulse_p = cfg.real("initial.pressure");
-    pulse_r = cfg.real("initial.radius");
-    pulse_x = cfg.real("initial.x");
-    pulse_y = cfg.real("initial.y");
-    max_dp = std::max(max_dp, std::abs(pulse_p));
-  }
+}
 
-  // Channel estimates for the Mach number: Poiseuille peak between walls, driven by force or pressure.
-  // With moving particles the pores set the speed: the free-jet (Bernoulli) speed of the largest pressure
-  // difference bounds it instead.
-  if (coupled) {
-    expected_speed = std::max(expected_speed, std::sqrt(2.0 * max_dp / rho0));
-  } else if (walls_y) {
-    expected_speed = std::max(expected_speed, std::abs(ax) * geo.ly * geo.ly / (8.0 * nu));
+/// Channel estimates for the Mach number: Poiseuille peak between walls, driven by force or pressure.
+/// With moving particles the pores set the speed: the free-jet (Bernoulli) speed of the largest pressure
+/// difference bounds it instead.
+void estimate_channel_speed(FluidSceneInput& in) {
+  const double rho0 = in.time.rho0, nu = in.time.nu;
+  if (in.coupled) {
+    in.expected_speed = std::max(in.expected_speed, std::sqrt(2.0 * in.max_dp / rho0));
+  } else if (in.sides.walls_y) {
+    const Geometry& geo = in.geo;
+    in.expected_speed = std::max(in.expected_speed, std::abs(in.ax) * geo.ly * geo.ly / (8.0 * nu));
     double dp = 0.0;
-    for (double pl : side_in[0].pressures())
-      for (double pr : side_in[1].pressures()) dp = std::max(dp, std::abs(pl - pr));
-    if (sides[0].type == lbm::SideType::kPressure && sides[1].type == lbm::SideType::kPressure) {
-      expected_speed = std::max(expected_speed, dp / geo.lx * geo.ly * geo.ly / (8.0 * rho0 * nu));
+    for (double pl : in.sides.in[0].pressures())
+      for (double pr : in.sides.in[1].pressures()) dp = std::max(dp, std::abs(pl - pr));
+    if (in.sides.specs[0].type == lbm::SideType::kPressure &&
+        in.sides.specs[1].type == lbm::SideType::kPressure) {
+      in.expected_speed = std::max(in.expected_speed, dp / geo.lx * geo.ly * geo.ly / (8.0 * rho0 * nu));
     }
   }
+}
 
-  // Obstacles (fixed or prescribed-motion discs) or moving particles, and the analysis.
-  std::optional<CoupledSetup> coupled_setup;
-  Obstacles obstacles;
-  if (coupled) {
+/// The solids: moving particles (coupled scenes; the DEM is built and its sample prepared here) or fixed
+/// and prescribed discs.
+void read_solids(const Config& cfg, FluidSceneInput& in) {
+  if (in.coupled) {
     static constexpr const char* kObstacleSections[] = {"obstacles."};
     detail::explain_unused_sections(
         cfg, input_schema(), kObstacleSections,
         "scene.type is 'coupled' (obstacles together with particles: not supported yet)");
     for (int s = 0; s < 4; ++s) {
-      if (sides[s].type == lbm::SideType::kPeriodic) {
+      if (in.sides.specs[s].type == lbm::SideType::kPeriodic) {
         cfg.fail(std::string("boundary.") + lbm::side_name(static_cast<lbm::Side>(s)) + ".type",
                  "coupled scenes have no periodic sides (the DEM's walls lie on all four sides)");
       }
     }
-    coupled_setup = read_coupled(cfg, units, tau, geo.lx, geo.ly, sides);
-  } else {
-    cfg.explain_unused("coupling.outlet", "scene.type is 'fluid' (no particles)");
-    cfg.explain_unused("coupling.cover_tolerance", "scene.type is 'fluid' (no particles)");
-    cfg.explain_unused("coupling.interior", "scene.type is 'fluid' (no particles)");
-    cfg.explain_unused("coupling.hydraulic_radius_ratio",
-                       "scene.type is 'fluid' (obstacles have their own ratio)");
-    obstacles = read_obstacles(cfg, units, geo.lx, geo.ly, static_cast<double>(rs.end_step) * dt);
+    in.coupled_setup = read_coupled(cfg, in.units, in.time.tau, in.geo.lx, in.geo.ly, in.sides.specs);
+    return;
   }
-  auto positions = std::make_shared<std::vector<coupling::SolidDisc>>(obstacles.discs);
-  const std::string analysis = cfg.string("analysis.type");
+  for (const char* key : {"coupling.outlet", "coupling.cover_tolerance", "coupling.interior"})
+    cfg.explain_unused(key, "scene.type is 'fluid' (no particles)");
+  cfg.explain_unused("coupling.hydraulic_radius_ratio",
+                     "scene.type is 'fluid' (obstacles have their own ratio)");
+  in.obstacles =
+      read_obstacles(cfg, in.units, in.geo.lx, in.geo.ly, static_cast<double>(in.loop.end_step) * in.time.dt);
+}
+
+/// analysis.type and its keys; checks that the scene fits the analysis.
+void read_analysis(const Config& cfg, FluidSceneInput& in) {
+  const std::string& analysis = in.analysis = cfg.string("analysis.type");
   if (analysis != "cylinder") {
     for (const char* key : {"analysis.reference_velocity", "analysis.probe_front_x", "analysis.probe_front_y",
                             "analysis.probe_back_x", "analysis.probe_back_y"}) {
       cfg.explain_unused(key, "analysis.type is '" + analysis + "'");
     }
   }
-  if (analysis == "wellbore" && !coupled) {
+  if (analysis == "wellbore" && !in.coupled)
     cfg.fail("analysis.type", "'wellbore' is an analysis of coupled scenes (scene.type = \"coupled\")");
-  }
-  WellboreInput wellbore_in;
   if (analysis != "wellbore") {
     for (const char* key : {"analysis.cavity", "analysis.probe_a", "analysis.probe_b"})
       cfg.explain_unused(key, "analysis.type is '" + analysis + "'");
   } else {
-    wellbore_in = read_wellbore_input(cfg);
+    in.wellbore = read_wellbore_input(cfg);
   }
-  if (analysis == "settling" && !coupled) {
+  if (analysis == "settling" && !in.coupled)
     cfg.fail("analysis.type", "'settling' is an analysis of coupled scenes (scene.type = \"coupled\")");
-  }
-  if (analysis == "dem-collision" || analysis == "bond-tension") {
+  if (analysis == "dem-collision" || analysis == "bond-tension")
     cfg.fail("analysis.type", "'" + analysis + "' is an analysis of DEM scenes (scene.type = \"dem\")");
-  }
+  const SidesInput& s = in.sides;
   if (analysis == "cylinder") {
-    scene.analysis = cylinder_analysis(cfg, obstacles, units, positions);
+    in.cylinder = read_cylinder(cfg, in.obstacles);
   } else if (analysis == "poiseuille") {
-    if (!walls_y || !px)
+    if (!s.walls_y || !s.px)
       cfg.fail("analysis.type", "poiseuille needs periodic left/right and wall bottom/top sides");
-    if (ax == 0.0) cfg.fail("fluid.acceleration_x", "poiseuille needs a non-zero body acceleration along x");
-    if (init != "rest") cfg.fail("initial.type", "poiseuille starts from rest");
-    // Exact: u(y) = a / (2 nu) y (H - y), walls half-way between the cell layers (lattice units).
-    const double al = params.force_x, nul = (tau - 0.5) / 3.0, hl = static_cast<double>(geo.ny);
-    scene.analysis.at_end = [=](const lbm::Fluid& f, double, io::Summary& summary) {
-      const auto& box = f.decomposition().box();
-      double err = 0.0, peak = 0.0;
-      for (std::int64_t j = 0; j < box.ym; ++j) {
-        const double y = static_cast<double>(box.ys + j) + 0.5;
-        const double exact = al / (2.0 * nul) * y * (hl - y);
-        peak = std::max(peak, std::abs(exact));
-        for (std::int64_t i = 0; i < box.xm; ++i) {
-          const lbm::Moments m = f.moments(i, j);
-          err = std::max(err, std::hypot(m.ux - exact, m.uy));
-        }
-      }
-      const MPI_Comm c = f.decomposition().comm();
-      summary.set("error_linf_rel", max_all(err, c) / max_all(peak, c));
-      summary.set("u_max_exact_m_s", units.velocity_to_si(max_all(peak, c)));
-    };
+    if (in.ax == 0.0)
+      cfg.fail("fluid.acceleration_x", "poiseuille needs a non-zero body acceleration along x");
+    if (in.initial.type != "rest") cfg.fail("initial.type", "poiseuille starts from rest");
   } else if (analysis == "channel") {
-    if (!walls_y || sides[0].type != lbm::SideType::kPressure || sides[1].type != lbm::SideType::kPressure) {
+    if (!s.walls_y || s.specs[0].type != lbm::SideType::kPressure ||
+        s.specs[1].type != lbm::SideType::kPressure)
       cfg.fail("analysis.type", "channel needs pressure left/right and wall bottom/top sides");
-    }
-    // Mid-channel profile against plane Poiseuille flow with the mean gradient between the pressure nodes,
-    // which sit at the cell centres of the first and last columns (with a schedule: its last stage).
-    const double grad =
-        (side_in[0].pressure_pa - side_in[1].pressure_pa) / ((static_cast<double>(geo.nx) - 1.0) * h);
-    const std::int64_t mid = geo.nx / 2;
-    scene.analysis.at_end = [=](const lbm::Fluid& f, double, io::Summary& summary) {
-      const auto& box = f.decomposition().box();
-      double err = 0.0, peak = 0.0;
-      if (mid >= box.xs && mid < box.xs + box.xm) {
-        for (std::int64_t j = 0; j < box.ym; ++j) {
-          const double y = (static_cast<double>(box.ys + j) + 0.5) * h;
-          const double exact = grad / (2.0 * rho0 * nu) * y * (geo.ly - y);
-          const lbm::Moments m = f.moments(mid - box.xs, j);
-          peak = std::max(peak, std::abs(exact));
-          err = std::max(err, std::hypot(units.velocity_to_si(m.ux) - exact, units.velocity_to_si(m.uy)));
-        }
-      }
-      const MPI_Comm c = f.decomposition().comm();
-      summary.set("error_linf_rel", max_all(err, c) / max_all(peak, c));
-      summary.set("u_max_exact_m_s", max_all(peak, c));
-    };
   } else if (analysis == "taylor-green") {
-    if (init != "taylor-green")
+    if (in.initial.type != "taylor-green")
       cfg.fail("analysis.type", "taylor-green needs initial.type = \"taylor-green\"");
-    scene.analysis.at_end = [=](const lbm::Fluid& f, double time_s, io::Summary& summary) {
-      const auto& box = f.decomposition().box();
-      const double decay = u0 * std::exp(-2.0 * nu * k_tg * k_tg * time_s);
-      double err2 = 0.0, ref2 = 0.0;
-      for (std::int64_t j = 0; j < box.ym; ++j) {
-        const double y = (static_cast<double>(box.ys + j) + 0.5) * h * k_tg;
-        for (std::int64_t i = 0; i < box.xm; ++i) {
-          const double x = (static_cast<double>(box.xs + i) + 0.5) * h * k_tg;
-          const lbm::Moments m = f.moments(i, j);
-          const double ux = -decay * std::cos(x) * std::sin(y), uy = decay * std::sin(x) * std::cos(y);
-          const double dx = units.velocity_to_si(m.ux) - ux, dy = units.velocity_to_si(m.uy) - uy;
-          err2 += dx * dx + dy * dy;
-          ref2 += ux * ux + uy * uy;
-        }
-      }
-      const MPI_Comm c = f.decomposition().comm();
-      summary.set("error_l2_rel", std::sqrt(sum_all(err2, c) / sum_all(ref2, c)));
-    };
   }
+}
 
-  // Derived quantities and safe-range warnings (SPEC §2, §5.5).
-  const double nul = (tau - 0.5) / 3.0;
-  const double ul = units.velocity_to_lattice(expected_speed);
+/// Derived quantities and safe-range warnings for the start-up print-out.
+void derive(const Config& cfg, FluidSceneInput& in) {
+  const core::Units& units = in.units;
+  const double tau = in.time.tau, dt = in.time.dt;
+  const lbm::CollisionModel& collision = in.params.collision;
+  const double ul = units.velocity_to_lattice(in.expected_speed);
   const double mach = ul * std::sqrt(3.0);
-  const double drho = max_dp / (rho0 * cs2);
-  auto& d = scene.derived;
-  d.push_back(format("h = %.6g m", h));
+  const double drho = in.max_dp / (in.time.rho0 * units.cs2_si());
+  auto& d = in.derived;
+  d.push_back(format("h = %.6g m", units.h));
   d.push_back(format("dt = %.6g s", dt));
-  d.push_back(format("tau = %.8g (%s)", tau, lbm::collision_name(params.collision)));
-  if (std::holds_alternative<lbm::Trt>(params.collision)) {
-    d.push_back(format("tau_minus = %.8g (magic %.6g)",
-                       1.0 / std::get<lbm::Trt>(params.collision).omega_minus, cfg.real("fluid.trt_magic")));
+  d.push_back(format("tau = %.8g (%s)", tau, lbm::collision_name(collision)));
+  if (std::holds_alternative<lbm::Trt>(collision)) {
+    d.push_back(format("tau_minus = %.8g (magic %.6g)", 1.0 / std::get<lbm::Trt>(collision).omega_minus,
+                       cfg.real("fluid.trt_magic")));
   }
-  if (std::holds_alternative<lbm::Mrt>(params.collision)) {
-    const auto& m = std::get<lbm::Mrt>(params.collision);
+  if (std::holds_alternative<lbm::Mrt>(collision)) {
+    const auto& m = std::get<lbm::Mrt>(collision);
     d.push_back(
         format("mrt rates s_e = %.6g, s_eps = %.6g, s_q = %.6g, s_nu = %.6g", m.s_e, m.s_eps, m.s_q, m.s_nu));
   }
-  d.push_back(format("lattice viscosity = %.6g", nul));
-  d.push_back(format("speed of sound = %.6g m/s", std::sqrt(cs2)));
+  d.push_back(format("lattice viscosity = %.6g", (tau - 0.5) / 3.0));
+  d.push_back(format("speed of sound = %.6g m/s", std::sqrt(units.cs2_si())));
   d.push_back(
-      format("expected max velocity = %.6g m/s = %.6g lattice, Mach = %.4g", expected_speed, ul, mach));
+      format("expected max velocity = %.6g m/s = %.6g lattice, Mach = %.4g", in.expected_speed, ul, mach));
   d.push_back(format("density variation from pressure differences = %.4g %%", 100.0 * drho));
-  d.push_back(format("body force (lattice) = (%.6g, %.6g)", params.force_x, params.force_y));
-  if (!obstacles.discs.empty()) {
-    double smallest = obstacles.discs[0].disc.r;
-    for (const auto& o : obstacles.discs) smallest = std::min(smallest, o.disc.r);
+  d.push_back(format("body force (lattice) = (%.6g, %.6g)", in.params.force_x, in.params.force_y));
+  if (!in.obstacles.discs.empty()) {
+    double smallest = in.obstacles.discs[0].disc.r;
+    for (const auto& o : in.obstacles.discs) smallest = std::min(smallest, o.disc.r);
     d.push_back(format("obstacles = %zu, cells per smallest hydraulic diameter = %.4g, weighting %s",
-                       obstacles.discs.size(), 2.0 * smallest, cfg.string("coupling.weighting").c_str()));
-    if (2.0 * smallest < 10.0) {
-      scene.warnings.push_back(
-          format("only %.3g cells per smallest hydraulic diameter (< 10)", 2.0 * smallest));
-    }
+                       in.obstacles.discs.size(), 2.0 * smallest,
+                       coupling::weighting_name(in.obstacles.weighting)));
+    if (2.0 * smallest < 10.0)
+      in.warnings.push_back(format("only %.3g cells per smallest hydraulic diameter (< 10)", 2.0 * smallest));
   }
-  d.push_back(format("end step = %lld (t = %.6g s)", static_cast<long long>(rs.end_step),
-                     static_cast<double>(rs.end_step) * dt));
-  if (mach > 0.1)
-    scene.warnings.push_back(format("Mach number %.3g > 0.1: compressibility errors grow", mach));
-  if (tau - 0.5 < 1e-3 && std::holds_alternative<lbm::Bgk>(params.collision)) {
-    scene.warnings.push_back(
-        format("tau - 1/2 = %.3g < 1e-3 with BGK: expect instability; use trt or mrt", tau - 0.5));
+  d.push_back(format("end step = %lld (t = %.6g s)", static_cast<long long>(in.loop.end_step),
+                     static_cast<double>(in.loop.end_step) * dt));
+  auto& w = in.warnings;
+  if (mach > 0.1) w.push_back(format("Mach number %.3g > 0.1: compressibility errors grow", mach));
+  if (tau - 0.5 < 1e-3 && std::holds_alternative<lbm::Bgk>(collision))
+    w.push_back(format("tau - 1/2 = %.3g < 1e-3 with BGK: expect instability; use trt or mrt", tau - 0.5));
+  if (drho > 0.05)
+    w.push_back(format("density variation %.3g %% > 5 %%: compressibility errors grow", 100.0 * drho));
+  if (ul > in.max_lattice_velocity) {
+    w.push_back(format("expected lattice velocity %.3g exceeds run.max_lattice_velocity %.3g", ul,
+                       in.max_lattice_velocity));
   }
-  if (drho > 0.05) {
-    scene.warnings.push_back(
-        format("density variation %.3g %% > 5 %%: compressibility errors grow", 100.0 * drho));
-  }
-  if (ul > rs.max_lattice_velocity) {
-    scene.warnings.push_back(format("expected lattice velocity %.3g exceeds run.max_lattice_velocity %.3g",
-                                    ul, rs.max_lattice_velocity));
-  }
+}
 
-  // Pressure schedules (installed once the fluid exists, below).
-  double schedule_interval = 0.0, schedule_ramp = 0.0;
-  {
-    bool any_schedule = false;
-    for (const SideInput& s : side_in) any_schedule = any_schedule || !s.schedule_pa.empty();
-    if (!any_schedule) {
-      cfg.explain_unused("boundary.schedule_interval", "no boundary.<side>.pressure_schedule is given");
-      cfg.explain_unused("boundary.schedule_ramp", "no boundary.<side>.pressure_schedule is given");
-    } else {
-      schedule_interval = cfg.real("boundary.schedule_interval");
-      schedule_ramp = cfg.real("boundary.schedule_ramp");
-      if (schedule_ramp >= schedule_interval)
-        cfg.fail("boundary.schedule_ramp", "must be shorter than boundary.schedule_interval");
-    }
+/// Pressure schedules (boundary.schedule_interval, schedule_ramp) and the inflow ramp (boundary.ramp_time).
+void read_schedules(const Config& cfg, FluidSceneInput& in) {
+  bool any_schedule = false;
+  for (const SideInput& s : in.sides.in) any_schedule = any_schedule || !s.schedule_pa.empty();
+  if (!any_schedule) {
+    cfg.explain_unused("boundary.schedule_interval", "no boundary.<side>.pressure_schedule is given");
+    cfg.explain_unused("boundary.schedule_ramp", "no boundary.<side>.pressure_schedule is given");
+  } else {
+    in.schedule.interval = cfg.real("boundary.schedule_interval");
+    in.schedule.ramp = cfg.real("boundary.schedule_ramp");
+    if (in.schedule.ramp >= in.schedule.interval)
+      cfg.fail("boundary.schedule_ramp", "must be shorter than boundary.schedule_interval");
   }
-  const double ramp_time = cfg.real("boundary.ramp_time");
-  if (ramp_time > 0.0) {
+  in.ramp_time = cfg.real("boundary.ramp_time");
+  if (in.ramp_time > 0.0) {
     bool any = false;
-    for (const auto& sp : sides)
+    for (const auto& sp : in.sides.specs)
       any = any || sp.type == lbm::SideType::kVelocity || sp.type == lbm::SideType::kParabolic;
     if (!any) cfg.fail("boundary.ramp_time", "a ramp needs a velocity or parabolic side");
-    d.push_back(format("inflow ramp over %.6g s = %lld steps", ramp_time,
-                       static_cast<long long>(std::ceil(ramp_time / dt))));
+    in.derived.push_back(format("inflow ramp over %.6g s = %lld steps", in.ramp_time,
+                                static_cast<long long>(std::ceil(in.ramp_time / in.time.dt))));
   }
-  rs.solid_field = !obstacles.discs.empty() || coupled;
-  if (coupled_setup) {
-    d.insert(d.end(), coupled_setup->derived.begin(), coupled_setup->derived.end());
-    scene.warnings.insert(scene.warnings.end(), coupled_setup->warnings.begin(),
-                          coupled_setup->warnings.end());
-  }
+}
 
-  // Absorbing layer.
-  const std::string sponge_side = cfg.string("sponge.side");
-  double sponge_length = 0.0, sponge_strength = 0.0;
-  lbm::Sponge sponge;
-  if (sponge_side == "none") {
+/// The absorbing layer (sponge.*).
+SpongeInput read_sponge(const Config& cfg, FluidSceneInput& in) {
+  SpongeInput s;
+  s.side = cfg.string("sponge.side");
+  if (s.side == "none") {
     for (const char* key :
          {"sponge.length", "sponge.strength", "sponge.velocity_x", "sponge.velocity_y", "sponge.pressure"}) {
       cfg.explain_unused(key, "sponge.side is 'none'");
     }
-  } else {
-    sponge_length = cfg.real("sponge.length");
-    sponge_strength = cfg.real("sponge.strength");
-    const bool along_x = sponge_side == "left" || sponge_side == "right";
-    if (sponge_length > (along_x ? geo.lx : geo.ly))
-      cfg.fail("sponge.length", "the layer is wider than the domain");
-    sponge.rho = 1.0 + cfg.real("sponge.pressure") / (rho0 * cs2);
-    sponge.ux = units.velocity_to_lattice(cfg.real("sponge.velocity_x"));
-    sponge.uy = units.velocity_to_lattice(cfg.real("sponge.velocity_y"));
-    d.push_back(format("sponge layer along the %s side: %.6g m = %.4g cells, strength %.3g",
-                       sponge_side.c_str(), sponge_length, sponge_length / h, sponge_strength));
+    return s;
   }
+  s.length = cfg.real("sponge.length");
+  s.strength = cfg.real("sponge.strength");
+  const bool along_x = s.side == "left" || s.side == "right";
+  if (s.length > (along_x ? in.geo.lx : in.geo.ly))
+    cfg.fail("sponge.length", "the layer is wider than the domain");
+  s.sponge.rho = 1.0 + cfg.real("sponge.pressure") / (in.time.rho0 * in.units.cs2_si());
+  s.sponge.ux = in.units.velocity_to_lattice(cfg.real("sponge.velocity_x"));
+  s.sponge.uy = in.units.velocity_to_lattice(cfg.real("sponge.velocity_y"));
+  in.derived.push_back(format("sponge layer along the %s side: %.6g m = %.4g cells, strength %.3g",
+                              s.side.c_str(), s.length, s.length / in.geo.h, s.strength));
+  return s;
+}
 
+/// Reads every key of a fluid or coupled scene, in the order the checks report them.
+FluidSceneInput read_fluid_scene(const Config& cfg) {
+  FluidSceneInput in;
+  in.coupled = cfg.string("scene.type") == "coupled";
+  in.geo = read_geometry(cfg, in.coupled);
+  in.time = read_time(cfg, in.geo);
+  in.units = core::Units{in.geo.h, in.time.dt, in.time.rho0};
+  in.params.collision = read_collision(cfg, in.time.tau);
+  in.ax = cfg.real("fluid.acceleration_x");
+  in.ay = cfg.real("fluid.acceleration_y");
+  in.params.force_x = in.units.acceleration_to_lattice(in.ax);  // force density rho a with rho = 1 (lattice)
+  in.params.force_y = in.units.acceleration_to_lattice(in.ay);
+  in.sides = read_sides(cfg, in.geo, in.units, in.ax, in.ay);
+  detail::read_loop_settings(cfg, in.time.dt, in.loop);
+  in.max_lattice_velocity = cfg.real("run.max_lattice_velocity");
+  estimate_from_sides(in);
+  in.initial = read_initial(cfg, in);
+  estimate_channel_speed(in);
+  read_solids(cfg, in);
+  read_analysis(cfg, in);
+  derive(cfg, in);
+  read_schedules(cfg, in);
+  if (in.coupled_setup) {
+    in.derived.insert(in.derived.end(), in.coupled_setup->derived.begin(), in.coupled_setup->derived.end());
+    in.warnings.insert(in.warnings.end(), in.coupled_setup->warnings.begin(),
+                       in.coupled_setup->warnings.end());
+  }
+  in.sponge = read_sponge(cfg, in);
   // Every key is read by now: reject what has no effect before any work starts.
   cfg.check_all_used();
-  rs.config_text = cfg.resolved();
+  in.loop.config_text = cfg.resolved();
+  return in;
+}
 
-  // Decomposition and fluid.
-  scene.decomposition = std::make_unique<parallel::Decomposition>(comm, geo.nx, geo.ny, px, py);
-  scene.fluid = std::make_unique<lbm::Fluid>(*scene.decomposition, params, sides);
-
-  if (init == "taylor-green") {
+/// The initial state of the lattice (initial.type).
+void initialise(lbm::Fluid& fluid, const FluidSceneInput& in) {
+  const InitialInput& init = in.initial;
+  const core::Units units = in.units;
+  const double h = in.geo.h, tau = in.time.tau;
+  if (init.type == "taylor-green") {
     // Taylor–Green vortex (Taylor & Green 1937), with the non-equilibrium part of the velocity gradient
     // so that the run starts on the Navier–Stokes manifold (Mei et al. 2006).
-    const double u0l = units.velocity_to_lattice(u0);
-    const double kl = k_tg * h;
-    scene.fluid->initialise(
+    const double u0l = units.velocity_to_lattice(init.u0);
+    const double kl = 2.0 * std::numbers::pi / in.geo.lx * h;
+    fluid.initialise(
         [=](std::int64_t i, std::int64_t j) {
           const double x = (static_cast<double>(i) + 0.5) * kl, y = (static_cast<double>(j) + 0.5) * kl;
           const double rho = 1.0 - 0.75 * u0l * u0l * (std::cos(2.0 * x) + std::cos(2.0 * y));
@@ -575,21 +581,21 @@ Scene build_scene(const Config& cfg, MPI_Comm comm) {
             f[k] += -3.0 * tau * lbm::d2q9::kWeight[k] * m.rho * q;
           }
         });
-  } else if (init == "poiseuille") {
+  } else if (init.type == "poiseuille") {
     // u(y) = 4 u0 y (H - y) / H^2 with the walls half-way between the cell layers, and the pressure
     // gradient G = 8 mu u0 / H^2 that drives it, anchored at a pressure side (the right one if both are):
     // the flow starts in balance instead of launching a sound wave. Without a pressure side (a body-force
     // channel) the pressure stays uniform.
-    const double u0l = units.velocity_to_lattice(u0), hl = static_cast<double>(geo.ny);
-    const bool right_p = sides[1].type == lbm::SideType::kPressure;
-    const bool left_p = sides[0].type == lbm::SideType::kPressure;
+    const double u0l = units.velocity_to_lattice(init.u0), hl = static_cast<double>(in.geo.ny);
+    const bool right_p = in.sides.specs[1].type == lbm::SideType::kPressure;
+    const bool left_p = in.sides.specs[0].type == lbm::SideType::kPressure;
     double anchor_x = 0.0, anchor_p = 0.0, grad = 0.0;  // p(x) = anchor_p + grad (anchor_x - x)
     if (right_p || left_p) {
-      grad = 8.0 * rho0 * nu * u0 / (geo.ly * geo.ly);
-      anchor_x = right_p ? (static_cast<double>(geo.nx) - 0.5) * h : 0.5 * h;
-      anchor_p = side_in[right_p ? 1 : 0].pressures().front();
+      grad = 8.0 * in.time.rho0 * in.time.nu * init.u0 / (in.geo.ly * in.geo.ly);
+      anchor_x = right_p ? (static_cast<double>(in.geo.nx) - 0.5) * h : 0.5 * h;
+      anchor_p = in.sides.in[right_p ? 1 : 0].pressures().front();
     }
-    scene.fluid->initialise(
+    fluid.initialise(
         [=](std::int64_t i, std::int64_t j) {
           const double y = static_cast<double>(j) + 0.5;
           const double x = (static_cast<double>(i) + 0.5) * h;
@@ -598,137 +604,205 @@ Scene build_scene(const Config& cfg, MPI_Comm comm) {
         },
         nullptr);
   } else {
-    const double uixl = units.velocity_to_lattice(uix), uiyl = units.velocity_to_lattice(uiy);
-    const double drho = pulse_p / (rho0 * cs2);
-    const bool pulse = init == "pulse";
-    scene.fluid->initialise(
+    const double uixl = units.velocity_to_lattice(init.uix), uiyl = units.velocity_to_lattice(init.uiy);
+    const double drho = init.pulse_p / (in.time.rho0 * units.cs2_si());
+    const bool pulse = init.type == "pulse";
+    fluid.initialise(
         [=](std::int64_t i, std::int64_t j) {
           double rho = 1.0;
           if (pulse) {
-            const double x = (static_cast<double>(i) + 0.5) * h - pulse_x;
-            const double y = (static_cast<double>(j) + 0.5) * h - pulse_y;
-            rho += drho * std::exp(-(x * x + y * y) / (pulse_r * pulse_r));
+            const double x = (static_cast<double>(i) + 0.5) * h - init.pulse_x;
+            const double y = (static_cast<double>(j) + 0.5) * h - init.pulse_y;
+            rho += drho * std::exp(-(x * x + y * y) / (init.pulse_r * init.pulse_r));
           }
           return lbm::Moments{rho, uixl, uiyl};
         },
         nullptr);
   }
+}
 
-  {
-    std::vector<run::StepStage> obstacle_stages =
-        install_obstacles(cfg, obstacles, *scene.fluid, tau, positions);
-    scene.stages.insert(scene.stages.end(), obstacle_stages.begin(), obstacle_stages.end());
-  }
-  if (coupled_setup) {
-    CoupledParticles particles = install_particles(cfg, std::move(*coupled_setup), *scene.fluid, units);
-    scene.stages.insert(scene.stages.end(), particles.stages.begin(), particles.stages.end());
-    scene.state.push_back(particles.state);
-    scene.state.push_back(particles.coverage_state);
-    if (analysis == "settling") scene.analysis = settling_analysis(cfg, particles, scene.stages, scene.state);
-    if (analysis == "wellbore") {
-      // The left minus the right side's pressure at time t (a side without pressure holds 0), and the
-      // steps the longest schedule needs.
-      const double interval = schedule_interval, ramp = schedule_ramp;
-      auto side_pressure = [=](int s, double t) {
-        if (sides[s].type != lbm::SideType::kPressure) return 0.0;
-        if (side_in[s].schedule_pa.empty()) return side_in[s].pressure_pa;
-        return held_pressure(side_in[s].schedule_pa, interval, ramp, t);
-      };
-      std::size_t stages = 0;
-      for (const SideInput& si : side_in) stages = std::max(stages, si.schedule_pa.size());
-      const std::int64_t planned =
-          stages > 0 ? static_cast<std::int64_t>(std::llround(static_cast<double>(stages) * interval / dt))
-                     : rs.end_step;
-      scene.analysis = wellbore_analysis(
-          cfg, wellbore_in, particles, units,
-          [=](double t) { return side_pressure(0, t) - side_pressure(1, t); }, planned, scene.stages,
-          scene.state);
-      d.push_back(format("wellbore: the whole schedule needs %lld steps (t = %.6g s)",
-                         static_cast<long long>(planned), static_cast<double>(planned) * dt));
+/// The sponge's cells: depth into the layer of each owned cell centre, from its inner edge; the strength
+/// grows quadratically.
+void install_sponge(lbm::Fluid& fluid, const FluidSceneInput& in) {
+  const SpongeInput& s = in.sponge;
+  if (s.side == "none") return;
+  lbm::Sponge sponge = s.sponge;
+  const auto& box = fluid.decomposition().box();
+  const lbm::LocalGrid& g = fluid.grid();
+  const double h = in.geo.h;
+  for (std::int64_t j = 0; j < box.ym; ++j) {
+    for (std::int64_t i = 0; i < box.xm; ++i) {
+      const double x = (static_cast<double>(box.xs + i) + 0.5) * h,
+                   y = (static_cast<double>(box.ys + j) + 0.5) * h;
+      const double from_side = s.side == "left"     ? x
+                               : s.side == "right"  ? in.geo.lx - x
+                               : s.side == "bottom" ? y
+                                                    : in.geo.ly - y;
+      const double depth = s.length - from_side;
+      if (depth <= 0.0) continue;
+      const double r = depth / s.length;
+      sponge.cells.push_back({g.index(i, j), s.strength * r * r});
     }
   }
-  if (sponge_side != "none") {
-    // Depth into the layer of each owned cell centre, from its inner edge; strength grows quadratically.
-    const auto& box = scene.decomposition->box();
-    const lbm::LocalGrid& g = scene.fluid->grid();
-    for (std::int64_t j = 0; j < box.ym; ++j) {
-      for (std::int64_t i = 0; i < box.xm; ++i) {
-        const double x = (static_cast<double>(box.xs + i) + 0.5) * h,
-                     y = (static_cast<double>(box.ys + j) + 0.5) * h;
-        const double from_side = sponge_side == "left"     ? x
-                                 : sponge_side == "right"  ? geo.lx - x
-                                 : sponge_side == "bottom" ? y
-                                                           : geo.ly - y;
-        const double depth = sponge_length - from_side;
-        if (depth <= 0.0) continue;
-        const double r = depth / sponge_length;
-        sponge.cells.push_back({g.index(i, j), sponge_strength * r * r});
-      }
-    }
-    scene.fluid->set_sponge(std::move(sponge));
-  }
-  // Pressure schedules: the pressure nodes of each scheduled side change at every stage boundary. A run
-  // (also a restarted one) starts with stage 0's density in the nodes and sets the stage of every step's
-  // time before the step.
-  std::function<void(run::Analysis&)> add_schedule_columns;
-  if (schedule_interval > 0.0) {
-    const double interval = schedule_interval;
-    std::vector<lbm::Side> sched_sides;
-    std::vector<std::vector<double>> pascals;
-    for (int s = 0; s < 4; ++s) {
-      if (side_in[s].schedule_pa.empty()) continue;
-      const lbm::Side side = static_cast<lbm::Side>(s);
-      std::string list;
-      for (double v : side_in[s].schedule_pa) list += format("%s%g", list.empty() ? "" : ", ", v);
-      sched_sides.push_back(side);
-      pascals.push_back(side_in[s].schedule_pa);
-      d.push_back(format("pressure schedule %s: %s Pa, %.6g s (%lld steps) each", lbm::side_name(side),
-                         list.c_str(), interval, static_cast<long long>(std::llround(interval / dt))));
-    }
-    if (schedule_ramp > 0.0)
-      d.push_back(format("pressure schedules: each change made linearly over %.6g s (%lld steps)",
-                         schedule_ramp, static_cast<long long>(std::llround(schedule_ramp / dt))));
-    lbm::Fluid* fluid = scene.fluid.get();
-    auto current = std::make_shared<std::vector<double>>(pascals.size(), std::nan(""));
-    const double ramp = schedule_ramp;
-    scene.stages.push_back(
-        {"pressure_schedule", run::StepStage::When::kBeforeStep, [=](std::int64_t, double t) {
-           for (std::size_t k = 0; k < pascals.size(); ++k) {
-             const double p = held_pressure(pascals[k], interval, ramp, t);
-             if (p == (*current)[k]) continue;
-             (*current)[k] = p;
-             fluid->set_side_density(sched_sides[k], units.density_from_gauge_pressure(p));
-           }
-         }});
-    // The pressures held, as series columns after the scene's own (added once the analysis is chosen).
-    add_schedule_columns = [=](run::Analysis& a) {
-      for (lbm::Side side : sched_sides)
-        a.series_columns.push_back(std::string("pressure_") + lbm::side_name(side) + "_pa");
-      auto inner = a.at_check;
-      a.at_check = [=](const lbm::Fluid& f, double t) {
-        std::vector<double> row = inner ? inner(f, t) : std::vector<double>{};
-        for (std::size_t k = 0; k < pascals.size(); ++k) {
-          // The pressure of the step just completed (started at t - dt).
-          row.push_back(held_pressure(pascals[k], interval, ramp, std::max(0.0, t - dt)));
-        }
-        return row;
-      };
-    };
-  }
+  fluid.set_sponge(std::move(sponge));
+}
 
-  if (ramp_time > 0.0) {
-    lbm::Fluid* fluid = scene.fluid.get();
-    fluid->set_inflow_scale(0.0);
-    auto done = std::make_shared<bool>(false);  // full velocity set: nothing left to do
-    scene.stages.push_back({"boundary_ramp", run::StepStage::When::kBeforeStep, [=](std::int64_t, double t) {
-                              if (*done) return;
-                              *done = t >= ramp_time;
-                              fluid->set_inflow_scale(
-                                  *done ? 1.0 : 0.5 * (1.0 - std::cos(std::numbers::pi * t / ramp_time)));
-                            }});
+/// Pressure schedules: the pressure nodes of each scheduled side change at every stage boundary. A run
+/// (also a restarted one) starts with stage 0's density in the nodes and sets the stage of every step's
+/// time before the step. Adds the pressures held as series columns after the analysis' own.
+run::StageFn pressure_schedule(lbm::Fluid& fluid, FluidSceneInput& in, run::Analysis& analysis) {
+  if (in.schedule.interval <= 0.0) return {};
+  const double interval = in.schedule.interval, ramp = in.schedule.ramp, dt = in.time.dt;
+  std::vector<lbm::Side> sides;
+  std::vector<std::vector<double>> pascals;
+  for (int s = 0; s < 4; ++s) {
+    if (in.sides.in[s].schedule_pa.empty()) continue;
+    const lbm::Side side = static_cast<lbm::Side>(s);
+    std::string list;
+    for (double v : in.sides.in[s].schedule_pa) list += format("%s%g", list.empty() ? "" : ", ", v);
+    sides.push_back(side);
+    pascals.push_back(in.sides.in[s].schedule_pa);
+    in.derived.push_back(format("pressure schedule %s: %s Pa, %.6g s (%lld steps) each", lbm::side_name(side),
+                                list.c_str(), interval, static_cast<long long>(std::llround(interval / dt))));
   }
-  if (add_schedule_columns) add_schedule_columns(scene.analysis);
+  if (ramp > 0.0) {
+    in.derived.push_back(format("pressure schedules: each change made linearly over %.6g s (%lld steps)",
+                                ramp, static_cast<long long>(std::llround(ramp / dt))));
+  }
+  for (lbm::Side side : sides)
+    analysis.series_columns.push_back(std::string("pressure_") + lbm::side_name(side) + "_pa");
+  auto inner = analysis.at_check;
+  analysis.at_check = [=](double t) {
+    std::vector<double> row = inner ? inner(t) : std::vector<double>{};
+    // The pressure of the step just completed (started at t - dt).
+    for (const auto& p : pascals) row.push_back(held_pressure(p, interval, ramp, std::max(0.0, t - dt)));
+    return row;
+  };
+  lbm::Fluid* f = &fluid;
+  const core::Units units = in.units;
+  auto current = std::make_shared<std::vector<double>>(pascals.size(), std::nan(""));
+  return [=](std::int64_t, double t) {
+    for (std::size_t k = 0; k < pascals.size(); ++k) {
+      const double p = held_pressure(pascals[k], interval, ramp, t);
+      if (p == (*current)[k]) continue;
+      (*current)[k] = p;
+      f->set_side_density(sides[k], units.density_from_gauge_pressure(p));
+    }
+  };
+}
+
+/// The inflow ramp: velocity sides raised from rest over boundary.ramp_time as (1 - cos(pi t / T)) / 2.
+run::StageFn boundary_ramp(lbm::Fluid& fluid, double ramp_time) {
+  if (ramp_time <= 0.0) return {};
+  lbm::Fluid* f = &fluid;
+  f->set_inflow_scale(0.0);
+  auto done = std::make_shared<bool>(false);  // full velocity set: nothing left to do
+  return [=](std::int64_t, double t) {
+    if (*done) return;
+    *done = t >= ramp_time;
+    f->set_inflow_scale(*done ? 1.0 : 0.5 * (1.0 - std::cos(std::numbers::pi * t / ramp_time)));
+  };
+}
+
+/// The wellbore analysis over the coupled particles: the left minus the right side's pressure at time t (a
+/// side without pressure holds 0), and the steps the longest schedule needs.
+run::Analysis wellbore(const Config& cfg, FluidSceneInput& in, const CoupledParticles& particles,
+                       const lbm::Fluid& fluid) {
+  const double interval = in.schedule.interval, ramp = in.schedule.ramp, dt = in.time.dt;
+  const auto sides = in.sides.specs;
+  const auto side_in = in.sides.in;
+  auto side_pressure = [=](int s, double t) {
+    if (sides[s].type != lbm::SideType::kPressure) return 0.0;
+    if (side_in[s].schedule_pa.empty()) return side_in[s].pressure_pa;
+    return held_pressure(side_in[s].schedule_pa, interval, ramp, t);
+  };
+  std::size_t stages = 0;
+  for (const SideInput& si : side_in) stages = std::max(stages, si.schedule_pa.size());
+  const std::int64_t planned =
+      stages > 0 ? static_cast<std::int64_t>(std::llround(static_cast<double>(stages) * interval / dt))
+                 : in.loop.end_step;
+  in.derived.push_back(format("wellbore: the whole schedule needs %lld steps (t = %.6g s)",
+                              static_cast<long long>(planned), static_cast<double>(planned) * dt));
+  if (analysis::formation_particles(in.wellbore, *particles.system) == 0)
+    cfg.fail("analysis.cavity", "every particle lies inside the cavity");
+  return analysis::wellbore(
+      in.wellbore, particles.system, particles.outlet_log, in.units, fluid,
+      [=](double t) { return side_pressure(0, t) - side_pressure(1, t); }, planned);
+}
+
+/// The scene's analysis (analysis.type), over the fluid and, in coupled scenes, the particles.
+run::Analysis make_analysis(const Config& cfg, FluidSceneInput& in, const lbm::Fluid& fluid,
+                            const CoupledParticles* particles,
+                            std::shared_ptr<const std::vector<coupling::SolidDisc>> positions) {
+  const std::string& a = in.analysis;
+  if (a == "cylinder") return analysis::cylinder(fluid, in.units, in.cylinder, std::move(positions));
+  if (a == "poiseuille") {
+    return analysis::poiseuille(fluid, in.units, {in.params.force_x, (in.time.tau - 0.5) / 3.0, in.geo.ny});
+  }
+  if (a == "channel") {
+    // Mid-channel profile against plane Poiseuille flow with the mean gradient between the pressure nodes,
+    // which sit at the cell centres of the first and last columns (with a schedule: its last stage).
+    const double grad = (in.sides.in[0].pressure_pa - in.sides.in[1].pressure_pa) /
+                        ((static_cast<double>(in.geo.nx) - 1.0) * in.geo.h);
+    return analysis::channel(fluid, in.units, {grad, in.time.rho0, in.time.nu, in.geo.ly, in.geo.nx / 2});
+  }
+  if (a == "taylor-green") {
+    return analysis::taylor_green(fluid, in.units,
+                                  {in.initial.u0, in.time.nu, 2.0 * std::numbers::pi / in.geo.lx});
+  }
+  if (particles && a == "settling") return settling_analysis(cfg, *particles);
+  if (particles && a == "wellbore") return wellbore(cfg, in, *particles, fluid);
+  return {};
+}
+
+/// A fluid or coupled scene from what read_fluid_scene() read. Collective.
+Scene build_fluid_scene(const Config& cfg, FluidSceneInput in, MPI_Comm comm) {
+  Scene scene;
+  const bool px = in.sides.px, py = in.sides.py;
+  scene.decomposition = std::make_unique<parallel::Decomposition>(comm, in.geo.nx, in.geo.ny, px, py);
+  scene.fluid = std::make_unique<lbm::Fluid>(*scene.decomposition, in.params, in.sides.specs);
+  lbm::Fluid& fluid = *scene.fluid;
+  initialise(fluid, in);
+  auto positions = std::make_shared<std::vector<coupling::SolidDisc>>(in.obstacles.discs);
+  run::StepPieces pieces;
+  pieces.fluid = &fluid;
+  pieces.obstacles = install_obstacles(cfg, in.obstacles, fluid, in.time.tau, positions);
+  std::optional<CoupledParticles> particles;
+  if (in.coupled_setup) {
+    particles = install_particles(cfg, std::move(*in.coupled_setup), fluid, in.units);
+    pieces.coupling = particles->coupling.get();
+    pieces.outlet = particles->outlet;
+  }
+  run::Plan& plan = scene.plan;
+  plan.analysis = make_analysis(cfg, in, fluid, particles ? &*particles : nullptr, positions);
+  install_sponge(fluid, in);
+  pieces.pressure_schedule = pressure_schedule(fluid, in, plan.analysis);
+  pieces.boundary_ramp = boundary_ramp(fluid, in.ramp_time);
+  pieces.track = plan.analysis.track;
+  plan.step = run::time_step(pieces);
+  if (particles) {
+    plan.at_output = particles->at_output;
+    plan.after_restart = particles->after_restart;
+    plan.state = particles->state;
+  }
+  plan.state.insert(plan.state.end(), plan.analysis.state.begin(), plan.analysis.state.end());
+  scene.settings = in.loop;
+  const bool solids = !in.obstacles.discs.empty() || in.coupled;
+  scene.monitor = std::make_unique<run::FluidMonitor>(fluid, in.units, in.loop.output_dir,
+                                                      in.loop.config_text, in.max_lattice_velocity, solids);
+  scene.title =
+      format("process grid %d x %d", scene.decomposition->procs_x(), scene.decomposition->procs_y());
+  scene.derived = std::move(in.derived);
+  scene.warnings = std::move(in.warnings);
   return scene;
+}
+
+}  // namespace
+
+Scene build_scene(const Config& cfg, MPI_Comm comm) {
+  if (cfg.string("scene.type") == "dem") return build_dem_scene(cfg, comm);
+  FluidSceneInput in = read_fluid_scene(cfg);
+  return build_fluid_scene(cfg, std::move(in), comm);
 }
 
 void check_restart_compatible(const Config& cfg, const std::string& saved_config, const std::string& path) {

@@ -11,6 +11,7 @@ import csv
 import json
 import math
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -400,14 +401,44 @@ def series(name):
     return {k: np.array([float(r[k]) for r in rows]) for k in rows[0]}
 
 
+def printed_stages(text):
+    """The stage list rank 0 prints at start-up: (step stages in order, output stages, restart stages)."""
+    lines = text.splitlines()
+    start = next(i for i, l in enumerate(lines) if l.startswith("# time step (stages in order"))
+    step, output, restart = [], [], []
+    for line in lines[start + 1:]:
+        m = re.match(r"^\s+\d+\. (\S+)( \*)?$", line)
+        if m:
+            step.append(m.group(1))
+            continue
+        for prefix, into in (("  with every output: ", output), ("  after a restart: ", restart)):
+            if line.startswith(prefix) and line[len(prefix):] != "none":
+                into.extend(line[len(prefix):].split(", "))
+        if line.startswith("  after a restart: "):
+            break
+    return step, output, restart
+
+
+def check_stage_list(text, s):
+    """The coupled step printed at start-up is the wellbore's step in its order, and summary.json's stage
+    times (time_<name>_s, in the order the loop made its timers) name the same stages."""
+    step, output, restart = printed_stages(text)
+    expect(step == ["coupling_cover", "pressure_schedule", "halo", "boundary", "collide_stream", "coupling_dem",
+                    "particle_outlet", "wellbore_erosion"], f"printed coupled step {step}")
+    timed = [k[len("time_"):-len("_s")] for k in s if k.startswith("time_") and k.endswith("_s") and k != "time_s"]
+    expect(timed == step + ["check", "io"] + output + restart,
+           f"summary stage times {timed} follow the printed list {step} + check, io + {output} + {restart}")
+
+
 def check_wellbore_small():
-    """wellbore-small.cfg on 2 ranks (SPEC §6.4, issue 5 check 1): finishes in <= 300 s wall; the erosion ratio
+    """wellbore-small.cfg on 2 ranks (docs/model.md §7): finishes in <= 300 s wall; the erosion ratio
     is zero throughout the first stage, positive at the end and never decreases; broken_bonds > 0; the
-    series columns the issue names exist; tools/plot writes erosion.png, probes.png and one snapshot per
+    series columns docs/wellbore.md lists exist; tools/plot writes erosion.png, probes.png and one snapshot per
     stage."""
-    code, s, _, wall = run(inp("wellbore-small.cfg"), "wellbore-small", ranks=2)
+    code, s, text, wall = run(inp("wellbore-small.cfg"), "wellbore-small", ranks=2)
     expect(code == 0 and s is not None and s["status"] == "ok", f"wellbore-small exits 0 ({wall:.0f} s)")
     expect(wall <= 300.0, f"wall time {wall:.0f} s <= 300 s")
+    check_stage_list(text, s)
     c = series("wellbore-small")
     for key in ("time_s", "pressure_difference_pa", "erosion_ratio", "broken_bonds", "probe_a_speed_m_s",
                 "probe_b_speed_m_s"):
@@ -432,8 +463,8 @@ def check_wellbore_small():
 
 
 def check_wellbore_restart():
-    """wellbore-small.cfg (issue 5 check 5): 8500 steps straight on 2 ranks == 7500 steps + checkpoint on 2
-    ranks, restarted on 3 ranks to 8500 (grains eroding and leaving through the outlet): the erosion curve
+    """wellbore-small.cfg, a restart across rank counts: 8500 steps straight on 2 ranks == 7500 steps +
+    checkpoint on 2 ranks, restarted on 3 ranks to 8500 (grains eroding and leaving through the outlet): the erosion curve
     (erosion_ratio, eroded and removed particles, broken bonds) of every check after the restart equal to
     <= 1e-12 relative; the probe speeds are reported (the fluid force on a grain is summed in another order
     on 3 ranks, the grains' collisions amplify that round-off, and with coupling.cover_tolerance a grain at
@@ -524,7 +555,7 @@ def check_dem_collision():
 def check_bond_tension():
     """A bonded pair pulled apart at 5 um/s: peak tension within 1 % of F_bn, break separation within 1 % of
     delta_2 (a tension break); the series traces the linear-softening law (force within 1 % + 0.05 N of
-    seed eq. 6 at every row, the dashpot adding 0.012 N)."""
+    Wang et al. 2019, eq. 6, at every row, the dashpot adding 0.012 N)."""
     code, s, _, _ = run(inp("bond-tension.cfg"), "bond-tension", ranks=1)
     expect(code == 0, "bond-tension.cfg exits 0")
     peak, fbn = s["peak_force_n"], s["critical_bond_force_n"]
@@ -638,8 +669,8 @@ BAD_CASES = [
 
 
 def check_settling_disc():
-    """settling-disc.cfg (SPEC §6.3: a disc settling in a closed 2 x 6 cm channel, D/h = 25), 2 ranks: the
-    peak Reynolds number re_max = rho_s |v| D / mu within 5 % of Glowinski et al.'s 17.3 (|v| D / nu is 1.25
+    """settling-disc.cfg (a disc settling in a closed 2 x 6 cm channel, D/h = 25), 2 ranks: the peak Reynolds
+    number re_max = rho_s |v| D / mu within 5 % of Glowinski et al.'s 17.3 (|v| D / nu is 1.25
     times smaller; inputs/settling-disc.cfg says why the reference is read this way); on the terminal plateau the
     fluid force balances the buoyant weight within 1 %; the disc stays on the centre line (|dx| < 1e-9 m,
     symmetric set-up); 1 rank gives the same re_max to 1e-9 relative (replicated DEM, summed forces)."""

@@ -1,9 +1,9 @@
-// Two-way coupling of moving particles with the fluid (SPEC §4, §5.1): before each lattice step the discs'
-// cells are re-covered with their current positions and rigid-body velocities (partially saturated cells);
-// after it the momentum the cells gave the solids becomes each disc's external force and torque, and the
-// DEM advances over the lattice step in `substeps` steps. The DEM is replicated (every rank holds every
-// disc, see run/dem_simulation.hpp); the forces are summed over the ranks, so every rank integrates the
-// same forces and keeps the same particle state.
+// Two-way coupling of moving particles with the fluid (docs/model.md §5.8): before each lattice step the
+// discs' cells are re-covered with their current positions and rigid-body velocities (partially saturated
+// cells); after it the momentum the cells gave the solids becomes each disc's external force and torque, and
+// the DEM advances over the lattice step in `substeps` steps. The DEM is replicated (every rank holds every
+// disc, see run/monitor.hpp); the forces are summed over the ranks, so every rank integrates the same forces
+// and keeps the same particle state.
 #pragma once
 
 #include <vector>

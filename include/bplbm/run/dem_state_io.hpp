@@ -6,7 +6,7 @@
 
 #include "bplbm/dem/dem_system.hpp"
 #include "bplbm/io/array_group.hpp"
-#include "bplbm/run/simulation.hpp"
+#include "bplbm/run/stage.hpp"
 
 namespace bplbm::run {
 

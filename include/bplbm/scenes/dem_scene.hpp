@@ -1,6 +1,6 @@
 // Builds a DEM-only scene (scene.type = "dem") from a validated configuration: particles (from a list or
 // the hex-lattice generator), walls, contact and bond laws, time step, run settings and the scene's
-// analysis. The DEM is replicated on every rank (see run/dem_simulation.hpp).
+// analysis. The DEM is replicated on every rank (see run/monitor.hpp).
 #pragma once
 
 #include <mpi.h>
@@ -13,21 +13,12 @@
 
 #include "bplbm/core/config.hpp"
 #include "bplbm/dem/dem_system.hpp"
-#include "bplbm/run/dem_simulation.hpp"
+#include "bplbm/scenes/scene.hpp"
 
 namespace bplbm::scenes {
 
-struct DemScene {
-  std::unique_ptr<dem::DemSystem> system;
-  std::function<void(dem::DemSystem&)> control;  // before every step (see DemSystemBuild)
-  run::DemRunSettings settings;
-  run::DemAnalysis analysis;
-  std::vector<std::string> derived;  // "name = value unit" lines for the start-up print-out
-  std::vector<std::string> warnings;
-};
-
-/// The particle system of a scene: laws, discs, walls and the DEM time step (SPEC §5), as DEM-only and
-/// coupled scenes read them from [particles], [contact], [bond] and [dem].
+/// The particle system of a scene: laws, discs, walls and the DEM time step (docs/model.md §6), as DEM-only
+/// and coupled scenes read them from [particles], [contact], [bond] and [dem].
 struct DemSystemBuild {
   std::unique_ptr<dem::DemSystem> system;
   /// Applied before every DEM step (moving walls: the shrinking cavity); empty if nothing moves.
@@ -48,13 +39,13 @@ void write_prepared_sample(const DemSystemBuild& build, MPI_Comm comm);
 
 /// Not collective (every rank builds the same system). `walls`: the walls to use (coupled scenes take them
 /// from the lattice's sides), or null to read walls.box. `fluid_density` [kg/m^3]: 0 without a fluid, else
-/// gravity becomes (1 - rho_f / rho_s) g (buoyancy; the lattice carries no hydrostatic gradient, SPEC §5.1).
+/// gravity becomes (1 - rho_f / rho_s) g (buoyancy; the lattice carries no hydrostatic gradient).
 /// Throws core::InputError with file, line and key.
 DemSystemBuild build_dem_system(const core::Config& config, const std::vector<dem::Wall>* walls,
                                 double fluid_density);
 
 /// Collective (every rank builds the same scene). Reads every key a DEM scene needs, throwing
 /// core::InputError with file, line and key; rejects given keys without effect (fluid keys among them).
-DemScene build_dem_scene(const core::Config& config, MPI_Comm comm);
+Scene build_dem_scene(const core::Config& config, MPI_Comm comm);
 
 }  // namespace bplbm::scenes

@@ -1,0 +1,46 @@
+// The wellbore sand-production analysis (docs/model.md §7; Wang et al. 2019, §4): erosion accounting, bond
+// failures and the fluid speed at two probes, at every check and in the summary.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <vector>
+
+#include "bplbm/core/units.hpp"
+#include "bplbm/dem/dem_system.hpp"
+#include "bplbm/lbm/fluid.hpp"
+#include "bplbm/run/stage.hpp"
+
+namespace bplbm::analysis {
+
+/// The particles removed by the outlet after the last lattice step (ids and masses), and in all.
+struct OutletLog {
+  std::vector<std::int64_t> last_ids;
+  std::vector<double> last_masses;
+  std::int64_t removed = 0;
+};
+
+struct WellboreParams {
+  double cx = 0.0, cy = 0.0, radius = 0.0;        // the initial cavity [m]
+  double ax = 0.0, ay = 0.0, bx = 0.0, by = 0.0;  // probes A and B [m]
+};
+
+/// A particle is eroded once its centre has entered the initial cavity, or when the outlet removes it
+/// (`outlet`, may be null); the formation is every particle outside the cavity at t = 0 (there must be
+/// one), and erosion_ratio = eroded formation mass / initial formation mass (never decreases). Series
+/// columns: pressure_difference_pa (`pressure_difference(t)`, the left minus the right side's pressure
+/// held), erosion_ratio, eroded_particles, removed_particles, broken_bonds, probe_a_speed_m_s,
+/// probe_b_speed_m_s (|u| of the cell holding each probe). Summary: planned_steps, erosion_ratio,
+/// eroded_particles, removed_particles, broken_bonds, intact_bonds, first_break_time_s (NaN: none), the same
+/// probes and the formation's mass and count. Its tracking stage ("wellbore_erosion") runs after the coupling
+/// and outlet stages; its running state (group "wellbore") survives restarts. Collective at checks (the
+/// probes are reduced).
+run::Analysis wellbore(const WellboreParams& params, std::shared_ptr<const dem::DemSystem> system,
+                       std::shared_ptr<OutletLog> outlet, const core::Units& units, const lbm::Fluid& fluid,
+                       std::function<double(double)> pressure_difference, std::int64_t planned_steps);
+
+/// The particles of `system` outside the cavity of `params` (the formation).
+std::int64_t formation_particles(const WellboreParams& params, const dem::DemSystem& system);
+
+}  // namespace bplbm::analysis

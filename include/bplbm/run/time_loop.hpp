@@ -1,0 +1,88 @@
+// The time loop of every scene: runs the ordered stages of the time step (run::time_step) to the end step,
+// with the checks of its Monitor at a fixed interval (stability guard, invariants: on failure the last state
+// and summary.json are written, then the error is thrown), series.csv, the progress line, outputs,
+// checkpoints, restarts and summary.json (the time of every stage, the work imbalance over the stages of
+// kind kCompute).
+#pragma once
+
+#include <mpi.h>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "bplbm/core/timer.hpp"
+#include "bplbm/io/checkpoint.hpp"
+#include "bplbm/io/series.hpp"
+#include "bplbm/io/summary.hpp"
+#include "bplbm/run/monitor.hpp"
+#include "bplbm/run/stage.hpp"
+
+namespace bplbm::run {
+
+/// [run] and [output] settings.
+struct LoopSettings {
+  std::int64_t end_step = 0;
+  std::int64_t check_interval = 100;
+  double progress_interval_s = 10.0;
+  std::string output_dir;
+  std::int64_t output_interval = 0;      // steps between outputs; 0 = none
+  bool write_final = true;               // an output of the last step
+  std::int64_t checkpoint_interval = 0;  // steps between OUTPUT_DIR/checkpoint-<step>.h5; 0 = none
+  std::string config_text;               // resolved configuration, stored in outputs and checkpoints
+};
+
+/// Everything a scene puts into its run besides the monitor: the step's stages (from run::time_step), the
+/// stages run with every output and once after a restart, the state kept in checkpoints and the analysis.
+struct Plan {
+  std::vector<Stage> step;
+  std::vector<Stage> at_output;      // run with `step` = the output's step
+  std::vector<Stage> after_restart;  // run once, with the checkpoint's step
+  std::vector<StatePart> state;
+  Analysis analysis;
+};
+
+class TimeLoop {
+ public:
+  TimeLoop(Monitor& monitor, LoopSettings settings, Plan plan);
+
+  /// The stages in the order the loop runs them: the step's, then "check" and "io", then those at outputs
+  /// and after restarts (the names of summary.json's time_<name>_s). Rank 0 prints them with print_stages().
+  const std::vector<std::string>& stage_names() const { return timers_.names(); }
+  void print_stages() const;
+
+  /// Collective. Continues from a checkpoint (written on any rank count) whose header the caller has read
+  /// and checked. Throws core::InputError (lattice size, step beyond run.steps) or core::IoError (missing
+  /// or inconsistent state).
+  void restart_from(const std::string& path, const io::CheckpointHeader& header);
+  /// Collective. Runs to settings.end_step. Throws core::UnstableError (exit 3) or core::Error (exit 1,
+  /// an invariant broken) after writing the last state and summary.json.
+  void run();
+  /// Collective. Writes summary.json with the run's figures and the given status (used on failure too).
+  void write_summary(const std::string& status, int exit_code, const std::string& message);
+  bool summary_written() const { return summary_written_; }
+  std::int64_t step() const { return step_; }
+
+ private:
+  void run_stages(const std::vector<Stage>& stages, const std::vector<int>& ids, std::int64_t step);
+  void write_output(bool failed = false, bool unstable = false);
+  void write_checkpoint();
+  void check_and_record(bool check_step);
+  void progress(bool force);
+  double compute_seconds() const { return loop_seconds_ - loop_io_seconds_; }
+
+  Monitor& monitor_;
+  LoopSettings settings_;
+  Plan plan_;
+  core::StageTimers timers_;
+  std::vector<int> step_ids_, output_ids_, restart_ids_;
+  int stage_check_ = 0, stage_io_ = 0;
+  std::int64_t step_ = 0, start_step_ = 0, last_output_step_ = -1;
+  bool restarted_ = false, summary_written_ = false;
+  double program_start_ = 0.0, loop_start_ = 0.0, loop_seconds_ = 0.0, loop_io_seconds_ = 0.0,
+         io_before_loop_ = 0.0, last_progress_ = -1e300;
+  io::Summary summary_;
+  io::SeriesCsv series_;
+};
+
+}  // namespace bplbm::run

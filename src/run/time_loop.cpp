@@ -1,0 +1,215 @@
+#include "bplbm/run/time_loop.hpp"
+
+#include <stdexcept>
+
+#include "bplbm/core/error.hpp"
+#include "bplbm/core/log.hpp"
+
+namespace bplbm::run {
+
+TimeLoop::TimeLoop(Monitor& monitor, LoopSettings settings, Plan plan)
+    : monitor_(monitor), settings_(std::move(settings)), plan_(std::move(plan)) {
+  program_start_ = MPI_Wtime();
+  for (const Stage& s : plan_.step) step_ids_.push_back(timers_.stage(s.name));
+  stage_check_ = timers_.stage("check");
+  stage_io_ = timers_.stage("io");
+  for (const Stage& s : plan_.at_output) output_ids_.push_back(timers_.stage(s.name));
+  for (const Stage& s : plan_.after_restart) restart_ids_.push_back(timers_.stage(s.name));
+}
+
+void TimeLoop::print_stages() const {
+  auto list = [](const std::vector<Stage>& stages) {
+    std::string text;
+    for (const Stage& s : stages) text += (text.empty() ? "" : ", ") + s.name;
+    return text.empty() ? std::string("none") : text;
+  };
+  core::print_root("# time step (stages in order; * = local compute, counted in the load imbalance)");
+  for (std::size_t k = 0; k < plan_.step.size(); ++k) {
+    const Stage& s = plan_.step[k];
+    core::print_root(
+        core::format("  %2zu. %s%s", k + 1, s.name.c_str(), s.kind == Stage::Kind::kCompute ? " *" : ""));
+  }
+  core::print_root("  at every check: check; with every output and checkpoint: io");
+  core::print_root("  with every output: " + list(plan_.at_output));
+  core::print_root("  after a restart: " + list(plan_.after_restart));
+}
+
+void TimeLoop::run_stages(const std::vector<Stage>& stages, const std::vector<int>& ids, std::int64_t step) {
+  const double t = monitor_.time_s(step);
+  for (std::size_t k = 0; k < stages.size(); ++k) {
+    core::ScopedStage timed(timers_, ids[k]);
+    stages[k].run(step, t);
+  }
+}
+
+void TimeLoop::restart_from(const std::string& path, const io::CheckpointHeader& header) {
+  monitor_.validate_restart(path, header);
+  if (header.step > settings_.end_step) {
+    throw core::InputError(core::format("%s: checkpoint is at step %lld, beyond run.steps = %lld",
+                                        path.c_str(), static_cast<long long>(header.step),
+                                        static_cast<long long>(settings_.end_step)));
+  }
+  monitor_.read_restart(path, header);
+  for (const StatePart& part : plan_.state) {
+    // Every rank reads the same group, so a failure is the same on every rank.
+    const io::ArrayGroup group = io::read_array_group(path, part.name);
+    try {
+      part.load(group);
+    } catch (const std::invalid_argument& e) {
+      throw core::IoError(group.where + ": " + e.what());
+    }
+  }
+  step_ = start_step_ = header.step;
+  restarted_ = true;
+  run_stages(plan_.after_restart, restart_ids_, step_);
+  monitor_.restarted();
+  core::print_root(core::format("restarted from %s at step %lld (t = %.6g s)", path.c_str(),
+                                static_cast<long long>(step_), monitor_.time_s(step_)));
+}
+
+void TimeLoop::write_output(bool failed, bool unstable) {
+  {
+    core::ScopedStage timed(timers_, stage_io_);
+    monitor_.write(step_, failed, unstable);
+  }
+  run_stages(plan_.at_output, output_ids_, step_);
+  last_output_step_ = step_;
+}
+
+void TimeLoop::write_checkpoint() {
+  core::ScopedStage timed(timers_, stage_io_);
+  const auto [nx, ny] = monitor_.lattice();
+  const io::CheckpointHeader header{step_, monitor_.time_s(step_), settings_.config_text, nx, ny};
+  std::vector<std::pair<std::string, io::ArrayGroup>> groups;
+  for (const StatePart& part : plan_.state) groups.emplace_back(part.name, part.save());
+  monitor_.write_checkpoint(io::checkpoint_path(settings_.output_dir, step_), header, groups);
+}
+
+void TimeLoop::check_and_record(bool check_step) {
+  CheckResult result;
+  {
+    core::ScopedStage timed(timers_, stage_check_);
+    result = monitor_.check(step_);
+  }
+  if (check_step) {
+    // The row of a failing check is written too: the series shows what went wrong.
+    std::vector<double> extra;
+    if (plan_.analysis.at_check) extra = plan_.analysis.at_check(monitor_.time_s(step_));  // collective
+    if (core::is_root()) {
+      std::vector<double> row = {static_cast<double>(step_), monitor_.time_s(step_)};
+      const std::vector<double> own = monitor_.values();
+      row.insert(row.end(), own.begin(), own.end());
+      row.insert(row.end(), extra.begin(), extra.end());
+      series_.row(row);
+    }
+  }
+  if (!result.failure.empty()) {
+    loop_seconds_ = MPI_Wtime() - loop_start_;
+    loop_io_seconds_ = timers_.seconds(stage_io_) - io_before_loop_;
+    write_output(true, result.unstable);
+    if (result.unstable) {
+      write_summary("unstable", static_cast<int>(core::ExitCode::kUnstable), result.failure);
+      throw core::UnstableError(result.failure);
+    }
+    write_summary("error", static_cast<int>(core::ExitCode::kOther), result.failure);
+    throw core::Error(core::ExitCode::kOther, result.failure);
+  }
+  if (check_step) {
+    monitor_.after_check();
+    progress(false);
+  }
+}
+
+void TimeLoop::progress(bool force) {
+  double elapsed = MPI_Wtime() - program_start_;
+  MPI_Allreduce(MPI_IN_PLACE, &elapsed, 1, MPI_DOUBLE, MPI_MAX, monitor_.comm());
+  if (!force && elapsed - last_progress_ < settings_.progress_interval_s) return;
+  last_progress_ = elapsed;
+  const double loop = MPI_Wtime() - loop_start_;
+  const std::int64_t done = step_ - start_step_;
+  const double left = static_cast<double>(settings_.end_step - step_);
+  const double eta = done > 0 ? loop / static_cast<double>(done) * left : 0.0;
+  const double percent = settings_.end_step > 0
+                             ? 100.0 * static_cast<double>(step_) / static_cast<double>(settings_.end_step)
+                             : 100.0;
+  core::print_root(core::format("step %lld/%lld  t = %.6g s  %5.1f %%  %s  ETA %.0f s  %s",
+                                static_cast<long long>(step_), static_cast<long long>(settings_.end_step),
+                                monitor_.time_s(step_), percent, monitor_.rate(loop, done).c_str(), eta,
+                                monitor_.state_text().c_str()));
+}
+
+void TimeLoop::run() {
+  if (core::is_root()) {
+    const std::string path = settings_.output_dir + "/series.csv";
+    std::vector<std::string> columns = {"step", "time_s"};
+    const std::vector<std::string> own = monitor_.columns();
+    columns.insert(columns.end(), own.begin(), own.end());
+    columns.insert(columns.end(), plan_.analysis.series_columns.begin(), plan_.analysis.series_columns.end());
+    if (restarted_) {
+      series_.open_append(path, columns, static_cast<double>(step_));
+    } else {
+      series_.open(path, columns);
+    }
+  }
+  monitor_.begin(restarted_);
+  if (settings_.output_interval > 0 && !restarted_) write_output();
+  loop_start_ = MPI_Wtime();
+  io_before_loop_ = timers_.seconds(stage_io_);
+  while (step_ < settings_.end_step) {
+    run_stages(plan_.step, step_ids_, step_ + 1);
+    ++step_;
+    const bool last = step_ == settings_.end_step;
+    const bool output_now = (settings_.output_interval > 0 && step_ % settings_.output_interval == 0) ||
+                            (last && settings_.write_final);
+    const bool checkpoint_now =
+        settings_.checkpoint_interval > 0 && step_ % settings_.checkpoint_interval == 0;
+    const bool check_step = step_ % settings_.check_interval == 0 || last;
+    // Every output is checked first, so that no failed state is written as a regular output.
+    if (check_step || output_now || checkpoint_now) check_and_record(check_step);
+    if (output_now) write_output();
+    if (checkpoint_now) write_checkpoint();
+  }
+  loop_seconds_ = MPI_Wtime() - loop_start_;
+  loop_io_seconds_ = timers_.seconds(stage_io_) - io_before_loop_;
+  if (settings_.write_final && last_output_step_ != step_) write_output();
+  monitor_.finish();
+  progress(true);
+  if (plan_.analysis.at_end) plan_.analysis.at_end(monitor_.time_s(step_), summary_);
+  write_summary("ok", 0, "done");
+}
+
+void TimeLoop::write_summary(const std::string& status, int exit_code, const std::string& message) {
+  summary_written_ = true;
+  const MPI_Comm comm = monitor_.comm();
+  const std::vector<double> stage = timers_.max_over(comm);
+  int ranks = 1;
+  MPI_Comm_size(comm, &ranks);
+  // Load balance: the work of this rank is the time of its local compute stages (no communication inside).
+  double work = 0.0;
+  for (std::size_t k = 0; k < plan_.step.size(); ++k)
+    if (plan_.step[k].kind == Stage::Kind::kCompute) work += timers_.seconds(step_ids_[k]);
+  double work_max = 0.0, work_sum = 0.0;
+  MPI_Allreduce(&work, &work_max, 1, MPI_DOUBLE, MPI_MAX, comm);
+  MPI_Allreduce(&work, &work_sum, 1, MPI_DOUBLE, MPI_SUM, comm);
+  if (!core::is_root()) return;
+  const std::int64_t steps = step_ - start_step_;
+  summary_.set("work_max_s", work_max);
+  summary_.set("work_mean_s", work_sum / ranks);
+  summary_.set("load_imbalance", work_sum > 0.0 ? work_max / (work_sum / ranks) : 1.0);
+  summary_.set("status", status);
+  summary_.set("exit_code", static_cast<std::int64_t>(exit_code));
+  summary_.set("message", message);
+  summary_.set("ranks", static_cast<std::int64_t>(ranks));
+  summary_.set("steps", steps);
+  summary_.set("final_step", step_);
+  summary_.set("time_s", monitor_.time_s(step_));
+  summary_.set("wall_s", MPI_Wtime() - program_start_);
+  summary_.set("loop_s", loop_seconds_);
+  // The rates of the time loop without its output (the io time inside the loop: the first and the final
+  // outputs, written before and after it, are not part of it).
+  monitor_.summarise(summary_, compute_seconds(), steps);
+  for (std::size_t s = 0; s < stage.size(); ++s) summary_.set("time_" + timers_.names()[s] + "_s", stage[s]);
+  summary_.write(settings_.output_dir + "/summary.json");
+}
+
+}  // namespace bplbm::run
