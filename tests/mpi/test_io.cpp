@@ -22,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "../text_files.hpp"
 #include "bplbm/core/error.hpp"
 #include "bplbm/io/checkpoint.hpp"
 #include "bplbm/io/field_file.hpp"
@@ -237,14 +238,8 @@ std::vector<T> read_whole(const std::string& path, const std::string& name, hid_
   return out;
 }
 
-std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-void spit(const std::string& path, const std::string& text) { std::ofstream(path, std::ios::binary) << text; }
+using bplbm::testing::slurp;
+using bplbm::testing::spit;
 
 // ---- FieldFile --------------------------------------------------------------------------------------------
 

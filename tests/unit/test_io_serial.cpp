@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "../text_files.hpp"
 #include "bplbm/core/error.hpp"
 #include "bplbm/io/array_group.hpp"
 #include "bplbm/io/hdf5.hpp"
@@ -49,14 +50,8 @@ class Scratch {
   std::string dir_;
 };
 
-std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-void spit(const std::string& path, const std::string& text) { std::ofstream(path, std::ios::binary) << text; }
+using bplbm::testing::slurp;
+using bplbm::testing::spit;
 
 // ---- summary.json and series.csv ----------------------------------------------------------------------
 
