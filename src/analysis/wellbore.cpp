@@ -30,16 +30,6 @@ double probe_speed(const lbm::Fluid& f, const core::Units& u, double x, double y
 
 }  // namespace
 
-std::int64_t formation_particles(const WellboreParams& in, const dem::DemSystem& system) {
-  const dem::ParticleStore& p = system.particles();
-  std::int64_t n = 0;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    const double dx = p.x[i] - in.cx, dy = p.y[i] - in.cy;
-    if (!(dx * dx + dy * dy < in.radius * in.radius)) ++n;
-  }
-  return n;
-}
-
 run::Analysis wellbore(const WellboreParams& in, std::shared_ptr<const dem::DemSystem> sys,
                        std::shared_ptr<OutletLog> outlet, const core::Units& units, const lbm::Fluid& fluid,
                        std::function<double(double)> pressure_difference, std::int64_t planned_steps) {
@@ -66,6 +56,7 @@ run::Analysis wellbore(const WellboreParams& in, std::shared_ptr<const dem::DemS
     track->formation_mass += p0.mass[i];
     ++track->formation_count;
   }
+  if (track->formation_count == 0) throw std::invalid_argument("every particle lies inside the cavity");
 
   auto erode = [track](std::int64_t id, double mass) {
     std::int8_t& s = track->status[static_cast<std::size_t>(id)];

@@ -76,8 +76,7 @@ void DemMonitor::write(std::int64_t step, bool failed, bool unstable) {
   if (failed) output_.write_breaks(system_);
 }
 
-void DemMonitor::begin(bool restarted) {
-  (void)restarted;
+void DemMonitor::begin() {
   output_.write_breaks(system_);  // header only, so the file exists even without breaks
 }
 

@@ -151,7 +151,7 @@ void TimeLoop::run() {
       series_.open(path, columns);
     }
   }
-  monitor_.begin(restarted_);
+  monitor_.begin();
   if (settings_.output_interval > 0 && !restarted_) write_output();
   loop_start_ = MPI_Wtime();
   io_before_loop_ = timers_.seconds(stage_io_);

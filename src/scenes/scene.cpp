@@ -6,6 +6,7 @@
 #include <memory>
 #include <numbers>
 #include <optional>
+#include <stdexcept>
 
 #include "alternatives.hpp"
 #include "bplbm/analysis/flow.hpp"
@@ -723,11 +724,13 @@ run::Analysis wellbore(const Config& cfg, FluidSceneInput& in, const CoupledPart
                  : in.loop.end_step;
   in.derived.push_back(format("wellbore: the whole schedule needs %lld steps (t = %.6g s)",
                               static_cast<long long>(planned), static_cast<double>(planned) * dt));
-  if (analysis::formation_particles(in.wellbore, *particles.system) == 0)
-    cfg.fail("analysis.cavity", "every particle lies inside the cavity");
-  return analysis::wellbore(
-      in.wellbore, particles.system, particles.outlet_log, in.units, fluid,
-      [=](double t) { return side_pressure(0, t) - side_pressure(1, t); }, planned);
+  try {  // every rank holds the same particles: the same outcome everywhere
+    return analysis::wellbore(
+        in.wellbore, particles.system, particles.outlet_log, in.units, fluid,
+        [=](double t) { return side_pressure(0, t) - side_pressure(1, t); }, planned);
+  } catch (const std::invalid_argument& e) {
+    cfg.fail("analysis.cavity", e.what());
+  }
 }
 
 /// The scene's analysis (analysis.type), over the fluid and, in coupled scenes, the particles.

@@ -27,20 +27,17 @@ struct WellboreParams {
 };
 
 /// A particle is eroded once its centre has entered the initial cavity, or when the outlet removes it
-/// (`outlet`, may be null); the formation is every particle outside the cavity at t = 0 (there must be
-/// one), and erosion_ratio = eroded formation mass / initial formation mass (never decreases). Series
-/// columns: pressure_difference_pa (`pressure_difference(t)`, the left minus the right side's pressure
-/// held), erosion_ratio, eroded_particles, removed_particles, broken_bonds, probe_a_speed_m_s,
-/// probe_b_speed_m_s (|u| of the cell holding each probe). Summary: planned_steps, erosion_ratio,
-/// eroded_particles, removed_particles, broken_bonds, intact_bonds, first_break_time_s (NaN: none), the same
-/// probes and the formation's mass and count. Its tracking stage ("wellbore_erosion") runs after the coupling
-/// and outlet stages; its running state (group "wellbore") survives restarts. Collective at checks (the
-/// probes are reduced).
+/// (`outlet`, may be null); the formation is every particle outside the cavity at t = 0 (none:
+/// std::invalid_argument), and erosion_ratio = eroded formation mass / initial formation mass (never
+/// decreases). Series columns: pressure_difference_pa (`pressure_difference(t)`, the left minus the right
+/// side's pressure held), erosion_ratio, eroded_particles, removed_particles, broken_bonds,
+/// probe_a_speed_m_s, probe_b_speed_m_s (|u| of the cell holding each probe). Summary: planned_steps,
+/// erosion_ratio, eroded_particles, removed_particles, broken_bonds, intact_bonds, first_break_time_s (NaN:
+/// none), the same probes and the formation's mass and count. Its tracking stage ("wellbore_erosion") runs
+/// after the coupling and outlet stages; its running state (group "wellbore") survives restarts. Collective
+/// at checks (the probes are reduced).
 run::Analysis wellbore(const WellboreParams& params, std::shared_ptr<const dem::DemSystem> system,
                        std::shared_ptr<OutletLog> outlet, const core::Units& units, const lbm::Fluid& fluid,
                        std::function<double(double)> pressure_difference, std::int64_t planned_steps);
-
-/// The particles of `system` outside the cavity of `params` (the formation).
-std::int64_t formation_particles(const WellboreParams& params, const dem::DemSystem& system);
 
 }  // namespace bplbm::analysis

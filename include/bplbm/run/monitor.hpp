@@ -47,10 +47,9 @@ class Monitor {
   /// Collective: the output of `step`; `failed`: the last state of a failed run (`unstable` if the guard
   /// fired), written for inspection.
   virtual void write(std::int64_t step, bool failed, bool unstable) = 0;
-  /// Collective. After every check's series row; before the loop (`restarted`: continuing a checkpoint);
-  /// after the loop.
+  /// Collective. After every check's series row; before the loop; after the loop.
   virtual void after_check() {}
-  virtual void begin(bool /*restarted*/) {}
+  virtual void begin() {}
   virtual void finish() {}
   /// Collective: writes a checkpoint of the monitored state and `groups` to `path`.
   virtual void write_checkpoint(const std::string& path, const io::CheckpointHeader& header,
@@ -126,7 +125,7 @@ class DemMonitor : public Monitor {
   CheckResult check(std::int64_t step) override;
   void write(std::int64_t step, bool failed, bool unstable) override;
   void after_check() override { output_.write_breaks(system_); }
-  void begin(bool restarted) override;
+  void begin() override;
   void finish() override { output_.write_breaks(system_); }
   void write_checkpoint(const std::string& path, const io::CheckpointHeader& header,
                         const std::vector<std::pair<std::string, io::ArrayGroup>>& groups) override;
