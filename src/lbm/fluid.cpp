@@ -20,7 +20,8 @@ ConstPlanes as_const(const Planes& p) {
 const char* collision_name(const CollisionModel& model) {
   static_assert(std::is_same_v<std::variant_alternative_t<0, CollisionModel>, Bgk> &&
                 std::is_same_v<std::variant_alternative_t<1, CollisionModel>, Trt> &&
-                std::is_same_v<std::variant_alternative_t<2, CollisionModel>, Mrt>);  // kCollisionOperators
+                std::is_same_v<std::variant_alternative_t<2, CollisionModel>, Mrt> &&
+                std::is_same_v<std::variant_alternative_t<3, CollisionModel>, Rr>);  // kCollisionOperators
   return core::name_of(kCollisionOperators, static_cast<CollisionOperator>(model.index()));
 }
 

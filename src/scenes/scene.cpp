@@ -117,10 +117,23 @@ SideInput read_side(const Config& cfg, lbm::Side side, const Geometry& geo, cons
 lbm::CollisionModel read_collision(const Config& cfg, double tau) {
   const std::string name = cfg.string("fluid.collision");
   const std::string reason = "fluid.collision is '" + name + "'";
-  for (const char* key : {"fluid.trt_magic", "fluid.mrt_s_e", "fluid.mrt_s_eps", "fluid.mrt_s_q"}) {
+  for (const char* key : {"fluid.trt_magic", "fluid.mrt_s_e", "fluid.mrt_s_eps", "fluid.mrt_s_q", "fluid.les",
+                          "fluid.smagorinsky_constant", "fluid.bulk_rate"}) {
     cfg.explain_unused(key, reason);
   }
   const lbm::CollisionOperator op = core::value_of(lbm::kCollisionOperators, name, "collision operator");
+  const lbm::SubgridModel les = core::value_of(lbm::kSubgridModels, cfg.string("fluid.les"), "subgrid model");
+  if (les != lbm::SubgridModel::kNone && op != lbm::CollisionOperator::kRr) {
+    cfg.fail("fluid.les", "fluid.les = \"" + cfg.string("fluid.les") +
+                              "\" needs fluid.collision = \"rr\" (it is \"" + name + "\")");
+  }
+  if (op == lbm::CollisionOperator::kRr) {
+    if (les == lbm::SubgridModel::kNone && cfg.given("fluid.smagorinsky_constant")) {
+      cfg.fail("fluid.smagorinsky_constant", "fluid.smagorinsky_constant needs fluid.les = \"smagorinsky\"");
+    }
+    const double c = les == lbm::SubgridModel::kSmagorinsky ? cfg.real("fluid.smagorinsky_constant") : 0.0;
+    return lbm::Rr::from_tau(tau, c, cfg.given("fluid.bulk_rate") ? cfg.real("fluid.bulk_rate") : 0.0);
+  }
   if (op == lbm::CollisionOperator::kBgk) return lbm::Bgk{1.0 / tau};
   const double magic = cfg.real("fluid.trt_magic");
   const lbm::Trt trt = lbm::Trt::from_tau(tau, magic);
@@ -163,7 +176,8 @@ struct InitialInput {
   std::string type;
   double u0 = 0.0;  // taylor-green, poiseuille [m/s]
   double pulse_p = 0.0, pulse_r = 1.0, pulse_x = 0.0, pulse_y = 0.0;
-  double uix = 0.0, uiy = 0.0;  // uniform [m/s]
+  double kappa = 0.0, delta = 0.0;  // double-shear-layer
+  double uix = 0.0, uiy = 0.0;      // uniform [m/s]
 };
 
 struct ScheduleInput {
@@ -289,8 +303,9 @@ InitialInput read_initial(const Config& cfg, FluidSceneInput& in) {
   InitialInput init;
   init.type = cfg.string("initial.type");
   const std::string reason = "initial.type is '" + init.type + "'";
-  for (const char* key : {"initial.velocity_x", "initial.velocity_y", "initial.velocity", "initial.pressure",
-                          "initial.radius", "initial.x", "initial.y"}) {
+  for (const char* key :
+       {"initial.velocity_x", "initial.velocity_y", "initial.velocity", "initial.pressure", "initial.radius",
+        "initial.x", "initial.y", "initial.shear_kappa", "initial.shear_perturbation"}) {
     cfg.explain_unused(key, reason);
   }
   const Geometry& geo = in.geo;
@@ -305,6 +320,13 @@ InitialInput read_initial(const Config& cfg, FluidSceneInput& in) {
     init.u0 = cfg.real("initial.velocity");
     in.expected_speed = std::max(in.expected_speed, init.u0);
     in.max_dp = std::max(in.max_dp, 0.5 * in.time.rho0 * init.u0 * init.u0);
+  } else if (init.type == "double-shear-layer") {
+    if (!in.sides.px || !in.sides.py)
+      cfg.fail("initial.type", "double-shear-layer needs all four sides periodic");
+    init.u0 = cfg.real("initial.velocity");
+    init.kappa = cfg.real("initial.shear_kappa");
+    init.delta = cfg.real("initial.shear_perturbation");
+    in.expected_speed = std::max(in.expected_speed, init.u0 * std::hypot(1.0, init.delta));
   } else if (init.type == "poiseuille") {
     if (!in.sides.walls_y) cfg.fail("initial.type", "poiseuille needs wall bottom and top sides");
     init.u0 = cfg.real("initial.velocity");
@@ -418,6 +440,8 @@ void read_analysis(const Config& cfg, FluidSceneInput& in) {
   } else if (analysis == "taylor-green") {
     if (in.initial.type != "taylor-green")
       cfg.fail("analysis.type", "taylor-green needs initial.type = \"taylor-green\"");
+  } else if (analysis == "energy") {
+    if (!s.px || !s.py) cfg.fail("analysis.type", "energy needs all four sides periodic");
   }
 }
 
@@ -442,7 +466,21 @@ void derive(const Config& cfg, FluidSceneInput& in) {
     d.push_back(
         format("mrt rates s_e = %.6g, s_eps = %.6g, s_q = %.6g, s_nu = %.6g", m.s_e, m.s_eps, m.s_q, m.s_nu));
   }
-  d.push_back(format("lattice viscosity = %.6g", (tau - 0.5) / 3.0));
+  d.push_back(format("lattice viscosity = %.6g (tau - 1/2 = %.3g)", (tau - 0.5) / 3.0, tau - 0.5));
+  if (std::holds_alternative<lbm::Rr>(collision) && std::get<lbm::Rr>(collision).omega_bulk > 0.0) {
+    const double wb = std::get<lbm::Rr>(collision).omega_bulk;
+    d.push_back(format("bulk rate = %.6g (bulk viscosity %.6g lattice)", wb, (1.0 / wb - 0.5) / 3.0));
+  }
+  if (std::holds_alternative<lbm::Rr>(collision) && std::get<lbm::Rr>(collision).les_factor > 0.0) {
+    // The eddy viscosity (C h)^2 |S| is 0 where the flow is smooth; a shear of the expected speed across
+    // one cell, |S| ~ u / h, gives C^2 u (lattice units): the upper end of its range.
+    const double c = cfg.real("fluid.smagorinsky_constant");
+    const double nu = (tau - 0.5) / 3.0, nu_t = c * c * ul;
+    d.push_back(
+        format("les smagorinsky C = %.4g: eddy viscosity (lattice) from 0 to ~C^2 u_max = %.3g "
+               "(%.3g x molecular) where the expected speed shears across one cell",
+               c, nu_t, nu_t / nu));
+  }
   d.push_back(format("speed of sound = %.6g m/s", std::sqrt(units.cs2_si())));
   d.push_back(
       format("expected max velocity = %.6g m/s = %.6g lattice, Mach = %.4g", in.expected_speed, ul, mach));
@@ -582,6 +620,19 @@ void initialise(lbm::Fluid& fluid, const FluidSceneInput& in) {
             f[k] += -3.0 * tau * lbm::d2q9::kWeight[k] * m.rho * q;
           }
         });
+  } else if (init.type == "double-shear-layer") {
+    // Two shear layers at y = L/4 and 3L/4 of opposite sign, perturbed across (Minion & Brown 1997),
+    // started from equilibrium at uniform density.
+    const double u0l = units.velocity_to_lattice(init.u0), kappa = init.kappa, delta = init.delta;
+    const double nx = static_cast<double>(in.geo.nx), ny = static_cast<double>(in.geo.ny);
+    fluid.initialise(
+        [=](std::int64_t i, std::int64_t j) {
+          const double x = (static_cast<double>(i) + 0.5) / nx, y = (static_cast<double>(j) + 0.5) / ny;
+          const double ux = u0l * std::tanh(kappa * (y <= 0.5 ? y - 0.25 : 0.75 - y));
+          const double uy = delta * u0l * std::sin(2.0 * std::numbers::pi * (x + 0.25));
+          return lbm::Moments{1.0, ux, uy};
+        },
+        {});
   } else if (init.type == "poiseuille") {
     // u(y) = 4 u0 y (H - y) / H^2 with the walls half-way between the cell layers, and the pressure
     // gradient G = 8 mu u0 / H^2 that drives it, anchored at a pressure side (the right one if both are):
@@ -753,6 +804,7 @@ run::Analysis make_analysis(const Config& cfg, FluidSceneInput& in, const lbm::F
     return analysis::taylor_green(fluid, in.units,
                                   {in.initial.u0, in.time.nu, 2.0 * std::numbers::pi / in.geo.lx});
   }
+  if (a == "energy") return analysis::energy(fluid, in.units);
   if (particles && a == "settling") return settling_analysis(cfg, *particles);
   if (particles && a == "wellbore") return wellbore(cfg, in, *particles, fluid);
   return {};

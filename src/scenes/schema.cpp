@@ -111,6 +111,16 @@ void add_fluid_keys(core::Schema& s) {
       "MRT relaxation rate of the heat-flux moments q; default: from fluid.trt_magic as in TRT when that "
       "is given, else 1.2 (stable as tau -> 1/2, where the magic rule drives s_q to 0)",
       "", 0, 2, true));
+  s.add(choice("fluid.les",
+               "subgrid model (fluid.collision = \"rr\" only): " + core::describe(lbm::kSubgridModels),
+               "\"none\"", core::names_of(lbm::kSubgridModels)));
+  s.add(real("fluid.smagorinsky_constant", "-",
+             "Smagorinsky constant C of fluid.les = \"smagorinsky\" (nu_t = (C h)^2 |S|); 0.1-0.2 is usual",
+             "0.1", 0, 1.0, true));
+  s.add(real("fluid.bulk_rate", "-",
+             "rr: relaxation rate of the trace of the stress (bulk viscosity cs^2 (1/rate - 1/2) lattice); "
+             "default: the shear rate 1/tau, as BGK; 1 damps the sound that an under-resolved shear excites",
+             "", 0, 2, true));
   s.add(real("fluid.acceleration_x", "m/s^2", "body acceleration (Guo forcing) along x", "0.0", -kInf, kInf));
   s.add(real("fluid.acceleration_y", "m/s^2", "body acceleration (Guo forcing) along y", "0.0", -kInf, kInf));
 
@@ -206,12 +216,20 @@ void add_initial_keys(core::Schema& s) {
                "amplitude velocity), pulse (Gaussian pressure pulse), poiseuille (plane "
                "Poiseuille profile along x of peak velocity between the bottom and top walls, with the "
                "pressure gradient 8 mu u0 / H^2 that drives it, anchored at the right (else left) pressure "
-               "side; uniform pressure without one)",
-               "\"rest\"", {"rest", "uniform", "taylor-green", "pulse", "poiseuille"}));
+               "side; uniform pressure without one), double-shear-layer (two periodic shear layers "
+               "u = velocity tanh(kappa (y/L - 1/4)) below y = L/2 and tanh(kappa (3/4 - y/L)) above, "
+               "v = shear_perturbation velocity sin(2 pi (x/L + 1/4)); Minion & Brown 1997)",
+               "\"rest\"", {"rest", "uniform", "taylor-green", "pulse", "poiseuille", "double-shear-layer"}));
   s.add(real("initial.velocity_x", "m/s", "uniform: initial x velocity", "", -kInf, kInf));
   s.add(real("initial.velocity_y", "m/s", "uniform: initial y velocity", "", -kInf, kInf));
-  s.add(real("initial.velocity", "m/s", "taylor-green: velocity amplitude u_0; poiseuille: peak velocity", "",
+  s.add(real("initial.velocity", "m/s",
+             "taylor-green: velocity amplitude u_0; poiseuille: peak velocity; double-shear-layer: u_0", "",
              0, kInf, true));
+  s.add(real("initial.shear_kappa", "-", "double-shear-layer: the layers' steepness kappa (80: thin layers)",
+             "80.0", 0, kInf, true));
+  s.add(real("initial.shear_perturbation", "-",
+             "double-shear-layer: amplitude delta of the transverse perturbation, relative to u_0", "0.05", 0,
+             kInf));
   s.add(real("initial.pressure", "Pa", "pulse: peak gauge pressure", "", -kInf, kInf));
   s.add(real("initial.radius", "m", "pulse: Gaussian radius", "", 0, kInf, true));
   s.add(real("initial.x", "m", "pulse: centre x", "", -kInf, kInf));
@@ -290,10 +308,12 @@ void add_analysis_keys(core::Schema& s) {
       "erosion_ratio = "
       "mass of the particles whose centre entered analysis.cavity or that left through coupling.outlet "
       "/ initial formation mass, broken_bonds, first_break_time_s, fluid speed at analysis.probe_a and "
-      "probe_b, pressure_difference_pa = left - right pressure)",
+      "probe_b, pressure_difference_pa = left - right pressure); energy (doubly periodic flows: kinetic "
+      "energy and enstrophy per unit mass, domain means, in series.csv and the summary, "
+      "kinetic_energy_max_ratio = the largest E / E(0) at a check)",
       "\"none\"",
       {"none", "poiseuille", "channel", "taylor-green", "cylinder", "dem-collision", "bond-tension",
-       "settling", "wellbore"}));
+       "settling", "wellbore", "energy"}));
   s.add(real("analysis.reference_velocity", "m/s", "cylinder: velocity U in cd = 2 F_x / (rho U^2 D)", "", 0,
              kInf, true));
   s.add(real("analysis.probe_front_x", "m", "cylinder: front pressure probe x (delta_p = p_front - p_back)",

@@ -43,12 +43,13 @@ std::array<double, 2> fluid_momentum(const lbm::Fluid& fluid, MPI_Comm comm) {
   return p;
 }
 
-// A periodic TRT lattice of kNx x kNy cells with body force (force_x, 0).
-lbm::Fluid periodic_fluid(const parallel::Decomposition& dec, double force_x = 0.0) {
+// A periodic lattice of kNx x kNy cells with body force (force_x, 0), TRT unless `op` says otherwise.
+lbm::Fluid periodic_fluid(const parallel::Decomposition& dec, double force_x = 0.0,
+                          const lbm::CollisionModel& op = lbm::Trt::from_tau(kTau, 0.1875)) {
   lbm::SideSpecs sides;
   for (auto& s : sides) s.type = lbm::SideType::kPeriodic;
   lbm::FluidParams params;
-  params.collision = lbm::Trt::from_tau(kTau, 0.1875);
+  params.collision = op;
   params.force_x = force_x;
   return lbm::Fluid(dec, params, sides);
 }
@@ -127,9 +128,10 @@ std::vector<coupling::SolidDisc> moving_discs(int step) {
           {{31.0 - 0.004 * t, 24.0, 5.7}, -0.004, 0.0, 0.0005}};
 }
 
-Result run_moving(MPI_Comm comm, int steps, bool field, double tolerance, bool interior) {
+Result run_moving(MPI_Comm comm, int steps, bool field, double tolerance, bool interior,
+                  const lbm::CollisionModel& op = lbm::Trt::from_tau(kTau, 0.1875)) {
   parallel::Decomposition dec(comm, kNx, kNy, true, true);
-  lbm::Fluid fluid = periodic_fluid(dec, 1e-5);
+  lbm::Fluid fluid = periodic_fluid(dec, 1e-5, op);
   fluid.initialise([](std::int64_t, std::int64_t) { return lbm::Moments{1.0, 0.02, 0.01}; }, nullptr);
   const auto w = coupling::Weighting::kNobleTorczynski;
   std::vector<coupling::SolidDisc> discs = moving_discs(0);
@@ -182,6 +184,22 @@ TEST(Coupling, DenseFieldGivesWhatTheCellListGives) {
   }
 }
 
+// The recursive-regularized operator with a Smagorinsky model and the bulk rate 1 (the water wellbore's),
+// at tau - 1/2 = 1e-5: the field path (generic blend after the collision) against the list path.
+TEST(Coupling, RrDenseFieldGivesWhatTheCellListGives) {
+  const lbm::CollisionModel rr = lbm::Rr::from_tau(0.50001, 0.15, 1.0);
+  const Result a = run_moving(MPI_COMM_WORLD, 40, false, 0.05, true, rr);
+  const Result b = run_moving(MPI_COMM_WORLD, 40, true, 0.05, true, rr);
+  ASSERT_EQ(a.fields.size(), b.fields.size());
+  for (std::size_t q = 0; q < a.fields.size(); ++q) ASSERT_NEAR(a.fields[q], b.fields[q], 1e-13);
+  for (std::size_t d = 0; d < a.forces.size(); ++d) {
+    const double scale = std::abs(a.forces[d].fx) + std::abs(a.forces[d].fy);
+    EXPECT_GT(scale, 0.0);
+    EXPECT_NEAR(a.forces[d].fx, b.forces[d].fx, 1e-12 * scale);
+    EXPECT_NEAR(a.forces[d].fy, b.forces[d].fy, 1e-12 * scale);
+  }
+}
+
 TEST(Coupling, DenseFieldDoesNotDependOnTheDecomposition) {
   const Result parallel_run = run_moving(MPI_COMM_WORLD, 40, true, 0.0, false);
   const Result serial_run = run_moving(MPI_COMM_SELF, 40, true, 0.0, false);
@@ -193,11 +211,11 @@ TEST(Coupling, DenseFieldDoesNotDependOnTheDecomposition) {
     ASSERT_NEAR(parallel_run.fields[q], serial_run.fields[q], 1e-13);
 }
 
-TEST(Coupling, DenseFieldConservesMomentumWithEquilibriumInteriors) {
-  // Moving discs (deep interiors at equilibrium), no body force: what the fluid loses in a step, the discs
-  // gain, in x and y.
+// Moving discs (deep interiors at equilibrium), no body force: what the fluid loses in a step, the discs
+// gain, in x and y.
+void expect_moving_discs_conserve_momentum(const lbm::CollisionModel& op) {
   parallel::Decomposition dec(MPI_COMM_WORLD, kNx, kNy, true, true);
-  lbm::Fluid fluid = periodic_fluid(dec);
+  lbm::Fluid fluid = periodic_fluid(dec, 0.0, op);
   fluid.initialise(
       [](std::int64_t i, std::int64_t) {
         return lbm::Moments{1.0 + 1e-3 * static_cast<double>(i % 7), 0.02, 0.01};
@@ -229,6 +247,11 @@ TEST(Coupling, DenseFieldConservesMomentumWithEquilibriumInteriors) {
     EXPECT_NEAR(before[1] - after[1], gy, 1e-12);
   }
   fluid.set_solid_field(nullptr);
+}
+
+TEST(Coupling, DenseFieldConservesMomentumWithEquilibriumInteriors) {
+  expect_moving_discs_conserve_momentum(lbm::Trt::from_tau(kTau, 0.1875));
+  expect_moving_discs_conserve_momentum(lbm::Rr::from_tau(0.50001, 0.15, 1.0));
 }
 
 TEST(Coupling, DenseFieldRestoredFromCachedPositionsEqualsTheOriginal) {

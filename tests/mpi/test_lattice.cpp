@@ -65,7 +65,9 @@ TEST(Lattice, PeriodicRunIsDecompositionInvariant) {
   for (auto& s : c.sides) s = side(lbm::SideType::kPeriodic);
   for (lbm::CollisionModel op :
        {lbm::CollisionModel{lbm::Bgk{1.0 / 0.7}}, lbm::CollisionModel{lbm::Trt::from_tau(0.6, 0.1875)},
-        lbm::CollisionModel{lbm::Mrt{1.64, 1.54, 1.9, 1.0 / 0.6}}}) {
+        lbm::CollisionModel{lbm::Mrt{1.64, 1.54, 1.9, 1.0 / 0.6}},
+        lbm::CollisionModel{lbm::Rr::from_tau(0.50001, 0.0)},
+        lbm::CollisionModel{lbm::Rr::from_tau(0.6, 0.17)}}) {
     c.params.collision = op;
     expect_bitwise_equal(c, 40);
   }

@@ -112,6 +112,21 @@ def check_poiseuille_bgk_order():
                          for ny in (8, 16, 32)], "error_linf_rel")
 
 
+def check_poiseuille_rr_order():
+    """The recursive-regularized operator, Poiseuille as for BGK (ny = 8, 16, 32 at fixed tau): second order."""
+    expect_second_order("poiseuille rr", "poiseuille.cfg",
+                        [(f"poiseuille-rr-{ny}", ["fluid.collision=rr", f"domain.ny={ny}",
+                                                  f"domain.length_x={4e-3 / ny!r}", "run.end_time=2.9296875"])
+                         for ny in (8, 16, 32)], "error_linf_rel")
+
+
+def check_taylor_green_rr_order():
+    """Taylor-Green with the recursive-regularized operator, 32/64/128 cells on 2 ranks: order in [1.8, 2.2]."""
+    expect_second_order("taylor-green rr", "taylor-green.cfg",
+                        [(f"tg-rr-{n}", [f"domain.nx={n}", f"domain.ny={n}", "fluid.collision=rr"])
+                         for n in (32, 64, 128)], "error_l2_rel")
+
+
 def check_taylor_green_order():
     """Taylor-Green vortex, diffusive scaling, 32/64/128 cells on 2 ranks: observed order in [1.8, 2.2]."""
     expect_second_order("taylor-green", "taylor-green.cfg",

@@ -65,11 +65,83 @@ void expect_equilibrium_fixed(const Op& op) {
 TEST(Collision, BgkConservesMassAndMomentum) { expect_conserves(Bgk{1.0 / 0.7}); }
 TEST(Collision, TrtConservesMassAndMomentum) { expect_conserves(Trt::from_tau(0.51, 0.1875)); }
 TEST(Collision, MrtConservesMassAndMomentum) { expect_conserves(Mrt{1.64, 1.54, 1.9, 1.0 / 0.6}); }
+TEST(Collision, RrConservesMassAndMomentum) {
+  expect_conserves(Rr::from_tau(0.50001, 0.0));
+  expect_conserves(Rr::from_tau(0.50001, 0.17));
+  expect_conserves(Rr::from_tau(0.50001, 0.17, 1.0));
+}
+
+// The bulk rate relaxes the trace of the stress apart: with rate 1 a pure trace (A_xx = A_yy) is removed in
+// one collision while a pure deviator (A_xx = -A_yy) keeps its (1 - omega) share.
+TEST(Collision, RrBulkRateRelaxesTheTraceApart) {
+  const Rr op = Rr::from_tau(0.6, 0.0, 1.0);
+  for (const double sign : {1.0, -1.0}) {
+    const double axx = 1e-3, ayy = sign * 1e-3;
+    std::array<double, 9> f;
+    for (int k = 0; k < 9; ++k) {
+      const double ex = d2q9::kEx[k], ey = d2q9::kEy[k];
+      f[k] = d2q9::kWeight[k] * 4.5 * ((ex * ex - 1.0 / 3.0) * axx + (ey * ey - 1.0 / 3.0) * ayy);
+    }
+    op.collide<false>(f.data(), 0.0, 0.0);
+    const double mxx = f[1] + f[3] + f[5] + f[6] + f[7] + f[8], drho = f[0] + mxx + f[2] + f[4];
+    const double after = mxx - drho / 3.0;  // A_xx after (u = 0)
+    EXPECT_NEAR(after, sign > 0 ? 0.0 : (1.0 - 1.0 / 0.6) * axx, 1e-18);
+  }
+}
 
 TEST(Collision, EquilibriumIsAFixedPoint) {
   expect_equilibrium_fixed(Bgk{1.0 / 0.8});
   expect_equilibrium_fixed(Trt::from_tau(0.8, 0.25));
   expect_equilibrium_fixed(Mrt{1.2, 1.3, 1.4, 1.0 / 0.8});
+}
+
+// Rr's equilibrium carries the third- and fourth-order Hermite terms (rho ux^2 uy, ..., rho ux^2 uy^2), so
+// the second-order f^eq is not its fixed point; what one collision makes of it is.
+TEST(Collision, RrEquilibriumIsAFixedPoint) {
+  for (const Rr& op : {Rr::from_tau(0.8, 0.0), Rr::from_tau(0.50001, 0.2)}) {
+    std::array<double, 9> f;
+    for (int k = 0; k < 9; ++k) f[k] = d2q9::equilibrium_shifted(k, 1.01, 0.04, 0.02);
+    op.collide<false>(f.data(), 0.0, 0.0);
+    const auto once = f;
+    op.collide<false>(f.data(), 0.0, 0.0);
+    for (int k = 0; k < 9; ++k) EXPECT_NEAR(f[k], once[k], 1e-17) << "k = " << k;
+  }
+}
+
+// A regularized state at rest (equilibrium plus a non-equilibrium that is a second-order Hermite term) is
+// relaxed by Rr exactly as BGK relaxes it: the third- and fourth-order terms by which they differ are
+// products with u.
+TEST(Collision, RrIsBgkOnARegularizedStateAtRest) {
+  const double tau = 0.6, ux = 0.0, uy = 0.0, rho = 1.001;
+  const double axx = 2e-4, ayy = -1e-4, axy = 3e-4;  // a second-order Hermite non-equilibrium
+  std::array<double, 9> a, b;
+  for (int k = 0; k < 9; ++k) {
+    const double ex = d2q9::kEx[k], ey = d2q9::kEy[k];
+    const double h = (ex * ex - 1.0 / 3.0) * axx + (ey * ey - 1.0 / 3.0) * ayy + 2.0 * ex * ey * axy;
+    a[k] = b[k] = d2q9::equilibrium_shifted(k, rho, ux, uy) + d2q9::kWeight[k] * 4.5 * h;
+  }
+  Bgk{1.0 / tau}.collide<false>(a.data(), 0.0, 0.0);
+  Rr::from_tau(tau, 0.0).collide<false>(b.data(), 0.0, 0.0);
+  for (int k = 0; k < 9; ++k) EXPECT_NEAR(a[k], b[k], 1e-17) << "k = " << k;
+}
+
+// Smagorinsky in Rr: the local tau solves tau_eff (tau_eff - tau) = les_factor |A| / (4 rho), so a state
+// with a known non-equilibrium stress A relaxes it by exactly (1 - 1/tau_eff).
+TEST(Collision, RrSmagorinskyRelaxesWithTheEddyTau) {
+  const double tau = 0.50002, c = 0.15, rho = 1.0, axy = 2e-3;
+  std::array<double, 9> f;
+  for (int k = 0; k < 9; ++k)
+    f[k] = d2q9::kWeight[k] * 4.5 * 2.0 * d2q9::kEx[k] * d2q9::kEy[k] * axy;  // u = 0, A_xy only
+  const Rr op = Rr::from_tau(tau, c);
+  op.collide<false>(f.data(), 0.0, 0.0);
+  const double after = f[5] - f[6] + f[7] - f[8];  // A_xy after (u = 0)
+  const double norm = std::sqrt(2.0) * axy;
+  const double tau_eff = 0.5 * (tau + std::sqrt(tau * tau + 18.0 * std::sqrt(2.0) * c * c * norm / rho));
+  EXPECT_NEAR(after, (1.0 - 1.0 / tau_eff) * axy, 1e-17);
+  EXPECT_GT(tau_eff - tau, 5e-4);  // the eddy viscosity is what relaxes this stress
+  // nu_t = cs^2 (tau_eff - tau) equals (C h)^2 |S|, |S| = |A| / (sqrt(2) rho cs^2 tau_eff).
+  const double nu_t = (tau_eff - tau) / 3.0;
+  EXPECT_NEAR(nu_t, c * c * norm / (std::sqrt(2.0) * rho * tau_eff / 3.0), 1e-15);
 }
 
 TEST(Collision, TrtWithEqualRatesIsBgk) {

@@ -63,7 +63,7 @@ TEST(NameTable, SchemaChoicesAreTheTables) {
   bonds.insert(bonds.begin(), "none");
   EXPECT_EQ(key("bond.model").choices, bonds);
   // The order the schema's "must be one of" error and inputs/README.md show.
-  EXPECT_EQ(key("fluid.collision").choices, (std::vector<std::string>{"bgk", "trt", "mrt"}));
+  EXPECT_EQ(key("fluid.collision").choices, (std::vector<std::string>{"bgk", "trt", "mrt", "rr"}));
   EXPECT_EQ(key("boundary.left.type").choices,
             (std::vector<std::string>{"periodic", "wall", "pressure", "velocity", "parabolic", "outflow"}));
   EXPECT_EQ(key("coupling.weighting").choices, (std::vector<std::string>{"linear", "noble-torczynski"}));
@@ -88,6 +88,7 @@ TEST(NameTable, ParsersAndPrintedNamesAgree) {
   EXPECT_STREQ(lbm::collision_name(lbm::Bgk{1.0}), "bgk");
   EXPECT_STREQ(lbm::collision_name(lbm::Trt::from_tau(0.8, 0.1875)), "trt");
   EXPECT_STREQ(lbm::collision_name(lbm::Mrt{1.64, 1.54, 1.2, 1.25}), "mrt");
+  EXPECT_STREQ(lbm::collision_name(lbm::Rr::from_tau(0.5001, 0.1)), "rr");
   EXPECT_THROW(coupling::weighting_from_name("quadratic"), std::invalid_argument);
   EXPECT_THROW(coupling::interior_rule_from_name("ibm"), std::invalid_argument);
   try {

@@ -7,18 +7,22 @@
 // operations run in the same order either way, so a cell's result does not depend on which path computed it.
 #pragma once
 
+#include <type_traits>
+
 #include "bplbm/core/name_table.hpp"
 #include "bplbm/lbm/d2q9.hpp"
 
 namespace bplbm::lbm {
 
 /// The collision operators by name (key fluid.collision), in the order of CollisionModel's alternatives
-/// (fluid.hpp): Bgk, Trt, Mrt.
-enum class CollisionOperator { kBgk, kTrt, kMrt };
-inline constexpr core::NameTable<CollisionOperator, 3> kCollisionOperators{{
+/// (fluid.hpp): Bgk, Trt, Mrt, Rr.
+enum class CollisionOperator { kBgk, kTrt, kMrt, kRr };
+inline constexpr core::NameTable<CollisionOperator, 4> kCollisionOperators{{
     {"bgk", CollisionOperator::kBgk, "Bhatnagar-Gross-Krook"},
     {"trt", CollisionOperator::kTrt, "two relaxation times"},
     {"mrt", CollisionOperator::kMrt, "Lallemand & Luo 2000"},
+    {"rr", CollisionOperator::kRr,
+     "recursive-regularized BGK, Malaspinas 2015 / Coreixas et al. 2017; stable as tau -> 1/2"},
 }};
 static_assert(core::names_are_unique(kCollisionOperators));
 
@@ -170,6 +174,126 @@ struct Mrt {
     f[6] += 2.0 * a + b - cx - gx + cy + gy - s;
     f[7] += 2.0 * a + b - cx - gx - cy - gy + s;
     f[8] += 2.0 * a + b + cx + gx - cy - gy - s;
+  }
+};
+
+/// The subgrid models by name (key fluid.les), applied inside an operator that supports them (Rr).
+enum class SubgridModel { kNone, kSmagorinsky };
+inline constexpr core::NameTable<SubgridModel, 2> kSubgridModels{{
+    {"none", SubgridModel::kNone, "no subgrid model: the molecular viscosity only"},
+    {"smagorinsky", SubgridModel::kSmagorinsky,
+     "Smagorinsky eddy viscosity (C h)^2 |S| from the local non-equilibrium stress, Hou et al. 1996"},
+}};
+static_assert(core::names_are_unique(kSubgridModels));
+
+/// Recursive-regularized BGK (Malaspinas 2015, arXiv 1505.06900, eqs. 30-33; Coreixas et al. 2017, PRE 96,
+/// 033306, section III), written on the nine Hermite coefficients that D2Q9 carries (docs/model.md §3.5).
+/// The equilibrium has all of them: a0 = rho, a1 = rho u, a2 = rho u u, a3_xxy = rho ux^2 uy, a3_xyy =
+/// rho ux uy^2, a4_xxyy = rho ux^2 uy^2. Only the second-order non-equilibrium A = sum H2 (f - f^eq) is
+/// taken from the populations; the third and fourth are rebuilt from it by the Chapman-Enskog recursion
+///   A3_xxy = uy A_xx + 2 ux A_xy,  A3_xyy = ux A_yy + 2 uy A_xy,
+///   A4_xxyy = uy^2 A_xx + ux^2 A_yy + 4 ux uy A_xy,
+/// and all of them relax with one rate omega, so that the populations keep no free (ghost) moments: the
+/// reason it stays stable where BGK and TRT blow up as tau -> 1/2 (Wissocq, Coreixas & Boussuge 2020).
+/// With `omega_bulk` > 0 the trace A_xx + A_yy relaxes with that rate instead (bulk viscosity
+/// cs^2 (1/omega_bulk - 1/2)); omega_bulk = 1 damps the acoustic modes that an under-resolved shear
+/// excites (Coreixas et al. 2020, Phil. Trans. R. Soc. A 378, 20190397).
+/// Guo forcing enters as its Hermite moments, (1 - omega/2) F at first order (the momentum after the
+/// collision is rho u + F/2) and (1 - omega/2)(u F + F u) at second.
+///
+/// With `les_factor` > 0 the rate is local, Smagorinsky's (Hou et al. 1996; Malaspinas & Sagaut 2012,
+/// eq. 22): tau_eff = (tau + sqrt(tau^2 + les_factor |A| / rho)) / 2 with |A| = sqrt(A:A) and
+/// les_factor = 18 sqrt(2) C^2, which is nu_t = (C h)^2 |S| with |S| = sqrt(2 S:S) solved together with
+/// S = -A / (2 rho cs^2 tau_eff).
+struct Rr {
+  double omega;
+  double les_factor = 0.0;
+  double omega_bulk = 0.0;  // 0: the shear rate (local with LES)
+
+  static Rr from_tau(double tau, double smagorinsky_constant, double omega_bulk = 0.0) {
+    return Rr{1.0 / tau, 18.0 * 1.4142135623730951 * smagorinsky_constant * smagorinsky_constant, omega_bulk};
+  }
+  double tau() const { return 1.0 / omega; }
+
+  /// The local relaxation rate: omega, or Smagorinsky's from the non-equilibrium stress (axx, ayy, axy).
+  template <class T>
+  [[gnu::always_inline]] inline T local_omega(const T& rho, const T& axx, const T& ayy, const T& axy) const {
+    if (les_factor == 0.0) return T{} + omega;
+    const double tau0 = 1.0 / omega;
+    T norm2 = axx * axx + ayy * ayy + 2.0 * (axy * axy);
+    T root;
+    if constexpr (std::is_same_v<T, double>) {
+      root = __builtin_sqrt(tau0 * tau0 + les_factor * __builtin_sqrt(norm2) / rho);
+    } else {
+      // Lane by lane (GCC vectors have no sqrt); the compiler emits the vector instruction.
+      T s;
+      for (int l = 0; l < static_cast<int>(sizeof(T) / sizeof(double)); ++l) s[l] = __builtin_sqrt(norm2[l]);
+      const T arg = tau0 * tau0 + les_factor * s / rho;
+      for (int l = 0; l < static_cast<int>(sizeof(T) / sizeof(double)); ++l) root[l] = __builtin_sqrt(arg[l]);
+    }
+    return 2.0 / (tau0 + root);
+  }
+
+  template <bool kForced, class T>
+  [[gnu::always_inline]] inline void collide(T* f, double fx, double fy) const {
+    const T drho = f[0] + f[1] + f[2] + f[3] + f[4] + f[5] + f[6] + f[7] + f[8];
+    const T rho = 1.0 + drho;
+    const T inv_rho = 1.0 / rho;
+    const T jx = f[1] - f[3] + f[5] - f[6] - f[7] + f[8];
+    const T jy = f[2] - f[4] + f[5] + f[6] - f[7] - f[8];
+    T ux = jx * inv_rho, uy = jy * inv_rho;
+    if constexpr (kForced) {
+      ux += 0.5 * fx * inv_rho;
+      uy += 0.5 * fy * inv_rho;
+    }
+    // Second raw moments of the shifted populations (the weights' own are 1/3, 1/3, 0), and the
+    // non-equilibrium Hermite coefficients: sum (e_x^2 - 1/3) f - rho ux^2 = m_xx - drho / 3 - rho ux^2.
+    const T diag = f[5] + f[6] + f[7] + f[8];
+    const T mxx = f[1] + f[3] + diag, myy = f[2] + f[4] + diag;
+    const T mxy = f[5] - f[6] + f[7] - f[8];
+    const T rux = rho * ux, ruy = rho * uy;
+    const T exx = rux * ux, eyy = ruy * uy, exy = rux * uy;  // rho u u
+    const T axx = (mxx - drho * (1.0 / 3.0)) - exx;
+    const T ayy = (myy - drho * (1.0 / 3.0)) - eyy;
+    const T axy = mxy - exy;
+    const T w = local_omega(rho, axx, ayy, axy);
+    const T wb = omega_bulk > 0.0 ? T{} + omega_bulk : w;
+    const T keep = 1.0 - w;  // (1 - omega): the share of the non-equilibrium that survives
+    const T keep_bulk = 1.0 - wb;
+    // Post-collision Hermite coefficients: the trace of A with the bulk rate, the rest with omega.
+    const T trace = keep_bulk * (axx + ayy), deviator = keep * (axx - ayy);
+    T pxx = exx + 0.5 * (trace + deviator), pyy = eyy + 0.5 * (trace - deviator), pxy = exy + keep * axy;
+    T px = rux, py = ruy;  // momentum after the collision: rho u (+ F/2 when forced)
+    if constexpr (kForced) {
+      const T g = 1.0 - 0.5 * w, gb = 1.0 - 0.5 * wb;
+      const T gxx = 2.0 * ux * fx, gyy = 2.0 * uy * fy;
+      pxx += 0.5 * (gb * (gxx + gyy) + g * (gxx - gyy));
+      pyy += 0.5 * (gb * (gxx + gyy) - g * (gxx - gyy));
+      pxy += g * (ux * fy + uy * fx);
+      px += 0.5 * fx;
+      py += 0.5 * fy;
+    }
+    const T pxxy = exx * uy + keep * (uy * axx + 2.0 * (ux * axy));
+    const T pxyy = eyy * ux + keep * (ux * ayy + 2.0 * (uy * axy));
+    const T pxxyy = exx * (uy * uy) + keep * ((uy * uy) * axx + (ux * ux) * ayy + 4.0 * ((ux * uy) * axy));
+    // Back to raw moments of the shifted populations (M_xx = A_xx + rho/3, M_xxy = A_xxy + jy/3,
+    // M_xxyy = A_xxyy + (A_xx + A_yy)/3 + rho/9, less the weights' 1/3, 0 and 1/9), then to populations.
+    const T rxx = pxx + drho * (1.0 / 3.0), ryy = pyy + drho * (1.0 / 3.0);
+    const T rxxy = pxxy + py * (1.0 / 3.0), rxyy = pxyy + px * (1.0 / 3.0);
+    const T rxxyy = pxxyy + (pxx + pyy) * (1.0 / 3.0) + drho * (1.0 / 9.0);
+    f[0] = drho - rxx - ryy + rxxyy;
+    const T sx = rxx - rxxyy, sy = ryy - rxxyy;  // f1 + f3, f2 + f4
+    const T ax = px - rxyy, ay = py - rxxy;      // f1 - f3, f2 - f4
+    f[1] = 0.5 * (sx + ax);
+    f[3] = 0.5 * (sx - ax);
+    f[2] = 0.5 * (sy + ay);
+    f[4] = 0.5 * (sy - ay);
+    const T d_plus = rxxyy + pxy, d_minus = rxxyy - pxy;  // f5 + f7 and f6 + f8 are their halves
+    const T c_plus = rxxy + rxyy, c_minus = rxxy - rxyy;
+    f[5] = 0.25 * (d_plus + c_plus);
+    f[7] = 0.25 * (d_plus - c_plus);
+    f[6] = 0.25 * (d_minus + c_minus);
+    f[8] = 0.25 * (d_minus - c_minus);
   }
 };
 

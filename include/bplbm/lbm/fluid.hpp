@@ -19,7 +19,7 @@
 
 namespace bplbm::lbm {
 
-using CollisionModel = std::variant<Bgk, Trt, Mrt>;
+using CollisionModel = std::variant<Bgk, Trt, Mrt, Rr>;
 
 /// Fluid parameters in lattice units.
 struct FluidParams {
@@ -120,7 +120,7 @@ class Fluid {
   bool forced_ = false;
 };
 
-/// Name of a collision model ("bgk", "trt", "mrt").
+/// Name of a collision model ("bgk", "trt", "mrt", "rr").
 const char* collision_name(const CollisionModel& model);
 
 }  // namespace bplbm::lbm
