@@ -181,6 +181,29 @@ Moments Fluid::moments(std::int64_t i, std::int64_t j) const {
   return Moments{rho, (jx - 0.5 * params_.force_x) / rho, (jy - 0.5 * params_.force_y) / rho};
 }
 
+bool Fluid::has_subgrid_model() const {
+  const Rr* rr = std::get_if<Rr>(&params_.collision);
+  return rr != nullptr && rr->les_factor > 0.0;
+}
+
+double Fluid::eddy_viscosity(std::int64_t i, std::int64_t j) const {
+  const Rr* rr = std::get_if<Rr>(&params_.collision);
+  if (rr == nullptr || rr->les_factor == 0.0) return 0.0;
+  const Planes& p = populations_.current();
+  const std::ptrdiff_t c = grid().index(i, j);
+  double drho = 0.0, mxx = 0.0, myy = 0.0, mxy = 0.0;
+  for (int k = 0; k < d2q9::kQ; ++k) {
+    drho += p[k][c];
+    mxx += d2q9::kEx[k] * d2q9::kEx[k] * p[k][c];
+    myy += d2q9::kEy[k] * d2q9::kEy[k] * p[k][c];
+    mxy += d2q9::kEx[k] * d2q9::kEy[k] * p[k][c];
+  }
+  const Moments m = moments(i, j);
+  // Hermite coefficients of the shifted populations less rho u u (docs/model.md §3.5).
+  return rr->eddy_viscosity(m.rho, mxx - drho / 3.0 - m.rho * m.ux * m.ux,
+                            myy - drho / 3.0 - m.rho * m.uy * m.uy, mxy - m.rho * m.ux * m.uy);
+}
+
 FieldStats Fluid::stats(double speed_limit) const {
   const LocalGrid& g = grid();
   const auto& box = decomposition_.box();

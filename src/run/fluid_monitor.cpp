@@ -16,7 +16,7 @@ io::Box io_box(const lbm::Fluid& fluid) {
 
 /// The fields of the owned box as the output writes them (SI units, row-major over the box).
 struct Fields {
-  std::vector<double> density, pressure, ux, uy, solid;
+  std::vector<double> density, pressure, ux, uy, solid, eddy;
   std::vector<std::int32_t> type, finite;
 };
 
@@ -28,6 +28,7 @@ Fields gather_fields(const lbm::Fluid& f, const core::Units& units, bool solid_f
              std::vector<double>(n),
              std::vector<double>(n),
              std::vector<double>(solid_field ? n : 0, 0.0),
+             std::vector<double>(f.has_subgrid_model() ? n : 0, 0.0),
              std::vector<std::int32_t>(n),
              std::vector<std::int32_t>(unstable ? n : 0)};
   if (solid_field) {  // sum of the solid weights B per cell
@@ -56,6 +57,10 @@ Fields gather_fields(const lbm::Fluid& f, const core::Units& units, bool solid_f
       out.ux[c] = units.velocity_to_si(m.ux);
       out.uy[c] = units.velocity_to_si(m.uy);
       out.type[c] = f.boundaries().cell_type(i, j);
+      if (!out.eddy.empty()) {
+        const double nu_t = f.eddy_viscosity(i, j);
+        out.eddy[c] = std::isfinite(nu_t) ? nu_t * units.h * units.h / units.dt : 0.0;
+      }
     }
   }
   return out;
@@ -142,6 +147,12 @@ void FluidMonitor::write(std::int64_t step, bool failed, bool) {
       file.set_attribute("solid_weight", "meaning",
                          "sum of the solid weights B of the cell (coupling.weighting)");
     }
+    if (!v.eddy.empty()) {
+      file.write_scalar("eddy_viscosity", io::LocalField{v.eddy.data(), s});
+      file.set_attribute("eddy_viscosity", "unit", "m^2/s");
+      file.set_attribute("eddy_viscosity", "meaning",
+                         "the subgrid model's eddy viscosity nu_t (fluid.les; docs/model.md §3.6)");
+    }
     if (failed) {
       file.write_int32("finite", v.finite.data(), s);
       file.set_attribute("finite", "meaning",
@@ -169,6 +180,7 @@ void FluidMonitor::write(std::int64_t step, bool failed, bool) {
                                            {"velocity", "velocity", true},
                                            {"cell_type", "cell_type", false, true}};
   if (solid_field_) attributes.push_back({"solid_weight", "solid_weight", false});
+  if (f.has_subgrid_model()) attributes.push_back({"eddy_viscosity", "eddy_viscosity", false});
   if (failed) attributes.push_back({"finite", "finite", false, true});
   xdmf_->add(time_s(step), name, attributes);
 }

@@ -5,6 +5,7 @@
 
 #include "bplbm/lbm/boundary.hpp"
 #include "bplbm/lbm/collision.hpp"
+#include "bplbm/lbm/stream_collide.hpp"
 
 namespace {
 
@@ -206,6 +207,40 @@ TEST(ZouHe, PressureNodeTakesItsDensityAndVelocityNodeItsVelocity) {
     moments(g, rho, jx, jy);
     EXPECT_NEAR(jx / rho, 0.03, 1e-15) << side_name(side);
     EXPECT_NEAR(jy / rho, -0.01, 1e-15) << side_name(side);
+  }
+}
+
+}  // namespace
+
+namespace {
+
+// Every lane of the eight-cell code gives what the one-cell code gives, to round-off: Rr with and without the
+// subgrid model and the bulk rate, forced and not. (Not bitwise: the compiler may contract a * b + c
+// differently in the two instantiations, which is why the bulk kernel collides every cell as a lane.)
+TEST(Collision, RrLanesRoundAsTheScalarCode) {
+  std::mt19937 gen(11);
+  for (const Rr& op :
+       {Rr::from_tau(0.50001, 0.0), Rr::from_tau(0.6, 0.17), Rr::from_tau(0.50001, 0.15, 1.0)}) {
+    std::array<std::array<double, 9>, 8> cells;
+    for (auto& c : cells) c = random_state(gen, 1.01, 0.03, -0.02);
+    Vec8 v[9];
+    for (int k = 0; k < 9; ++k)
+      for (int l = 0; l < 8; ++l) v[k][l] = cells[static_cast<std::size_t>(l)][static_cast<std::size_t>(k)];
+    Vec8 u[9];
+    for (int k = 0; k < 9; ++k) u[k] = v[k];
+    auto plain = cells;
+    op.collide<true>(v, 1e-5, -2e-5);
+    op.collide<false>(u, 0.0, 0.0);
+    for (int l = 0; l < 8; ++l) {
+      auto& c = cells[static_cast<std::size_t>(l)];
+      auto& p = plain[static_cast<std::size_t>(l)];
+      op.collide<true>(c.data(), 1e-5, -2e-5);
+      op.collide<false>(p.data(), 0.0, 0.0);
+      for (int k = 0; k < 9; ++k) {
+        EXPECT_NEAR(v[k][l], c[static_cast<std::size_t>(k)], 1e-16) << "forced, lane " << l << " k " << k;
+        EXPECT_NEAR(u[k][l], p[static_cast<std::size_t>(k)], 1e-16) << "lane " << l << " k " << k;
+      }
+    }
   }
 }
 

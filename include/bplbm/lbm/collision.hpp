@@ -7,7 +7,12 @@
 // operations run in the same order either way, so a cell's result does not depend on which path computed it.
 #pragma once
 
+#include <cmath>
+#include <cstddef>
 #include <type_traits>
+#if defined(__SSE2__)
+#include <immintrin.h>
+#endif
 
 #include "bplbm/core/name_table.hpp"
 #include "bplbm/lbm/d2q9.hpp"
@@ -186,6 +191,44 @@ inline constexpr core::NameTable<SubgridModel, 2> kSubgridModels{{
 }};
 static_assert(core::names_are_unique(kSubgridModels));
 
+/// sqrt of every lane, correctly rounded. GCC's vector types have no sqrt of their own, and a loop of scalar
+/// calls is not vectorised where sqrt may set errno; the scalar one is the instruction too, without the
+/// errno branch, so that the compiler contracts the code around it alike for one cell and for eight (each
+/// lane rounds as the scalar code: tests/unit/test_collision.cpp).
+template <class T>
+[[gnu::always_inline]] inline T sqrt_lanes(const T& x) {
+  if constexpr (std::is_same_v<T, double>) {
+#if defined(__SSE2__)
+    const __m128d v = _mm_set_sd(x);
+    return _mm_cvtsd_f64(_mm_sqrt_sd(v, v));
+#else
+    return __builtin_sqrt(x);
+#endif
+  } else {
+    T r;
+#if defined(__AVX512F__)
+    static_assert(sizeof(T) % 64 == 0);
+    for (std::size_t o = 0; o < sizeof(T); o += 64) {
+      __m512d v;
+      __builtin_memcpy(&v, reinterpret_cast<const char*>(&x) + o, 64);
+      v = _mm512_sqrt_pd(v);
+      __builtin_memcpy(reinterpret_cast<char*>(&r) + o, &v, 64);
+    }
+#elif defined(__AVX__)
+    static_assert(sizeof(T) % 32 == 0);
+    for (std::size_t o = 0; o < sizeof(T); o += 32) {
+      __m256d v;
+      __builtin_memcpy(&v, reinterpret_cast<const char*>(&x) + o, 32);
+      v = _mm256_sqrt_pd(v);
+      __builtin_memcpy(reinterpret_cast<char*>(&r) + o, &v, 32);
+    }
+#else
+    for (int l = 0; l < static_cast<int>(sizeof(T) / sizeof(double)); ++l) r[l] = __builtin_sqrt(x[l]);
+#endif
+    return r;
+  }
+}
+
 /// Recursive-regularized BGK (Malaspinas 2015, arXiv 1505.06900, eqs. 30-33; Coreixas et al. 2017, PRE 96,
 /// 033306, section III), written on the nine Hermite coefficients that D2Q9 carries (docs/model.md §3.5).
 /// The equilibrium has all of them: a0 = rho, a1 = rho u, a2 = rho u u, a3_xxy = rho ux^2 uy, a3_xyy =
@@ -217,21 +260,33 @@ struct Rr {
 
   /// The local relaxation rate: omega, or Smagorinsky's from the non-equilibrium stress (axx, ayy, axy).
   template <class T>
-  [[gnu::always_inline]] inline T local_omega(const T& rho, const T& axx, const T& ayy, const T& axy) const {
+  [[gnu::always_inline]] inline T local_omega(const T& inv_rho, const T& axx, const T& ayy,
+                                              const T& axy) const {
     if (les_factor == 0.0) return T{} + omega;
     const double tau0 = 1.0 / omega;
-    T norm2 = axx * axx + ayy * ayy + 2.0 * (axy * axy);
-    T root;
-    if constexpr (std::is_same_v<T, double>) {
-      root = __builtin_sqrt(tau0 * tau0 + les_factor * __builtin_sqrt(norm2) / rho);
-    } else {
-      // Lane by lane (GCC vectors have no sqrt); the compiler emits the vector instruction.
-      T s;
-      for (int l = 0; l < static_cast<int>(sizeof(T) / sizeof(double)); ++l) s[l] = __builtin_sqrt(norm2[l]);
-      const T arg = tau0 * tau0 + les_factor * s / rho;
-      for (int l = 0; l < static_cast<int>(sizeof(T) / sizeof(double)); ++l) root[l] = __builtin_sqrt(arg[l]);
-    }
+    const T norm = sqrt_lanes(axx * axx + ayy * ayy + 2.0 * (axy * axy));
+    const T root = sqrt_lanes(tau0 * tau0 + les_factor * norm * inv_rho);
     return 2.0 / (tau0 + root);
+  }
+
+  /// The eddy viscosity (lattice) of a cell from its post-collision non-equilibrium stress (qxx, qyy, qxy)
+  /// = the second-order Hermite coefficients after the collision less rho u u: the collision made them
+  /// (1 - omega_eff) times the pre-collision ones (the trace (1 - omega_bulk) times), so the pre-collision
+  /// stress and tau_eff are found together by fixed-point iteration (converged to round-off in a few
+  /// steps while tau_eff - tau << 1/2). A diagnostic for the output (Fluid::eddy_viscosity), unforced.
+  double eddy_viscosity(double rho, double qxx, double qyy, double qxy) const {
+    if (les_factor == 0.0) return 0.0;
+    const double tau0 = 1.0 / omega;
+    double w = omega;
+    double tau_eff = tau0;
+    for (int it = 0; it < 8; ++it) {
+      const double keep = 1.0 - w, keep_bulk = omega_bulk > 0.0 ? 1.0 - omega_bulk : keep;
+      const double trace = (qxx + qyy) / keep_bulk, deviator = (qxx - qyy) / keep, axy = qxy / keep;
+      const double norm = std::sqrt(0.5 * (trace * trace + deviator * deviator) + 2.0 * axy * axy);
+      tau_eff = 0.5 * (tau0 + std::sqrt(tau0 * tau0 + les_factor * norm * (1.0 / rho)));
+      w = 1.0 / tau_eff;
+    }
+    return (tau_eff - tau0) / 3.0;
   }
 
   template <bool kForced, class T>
@@ -256,7 +311,7 @@ struct Rr {
     const T axx = (mxx - drho * (1.0 / 3.0)) - exx;
     const T ayy = (myy - drho * (1.0 / 3.0)) - eyy;
     const T axy = mxy - exy;
-    const T w = local_omega(rho, axx, ayy, axy);
+    const T w = local_omega(inv_rho, axx, ayy, axy);
     const T wb = omega_bulk > 0.0 ? T{} + omega_bulk : w;
     const T keep = 1.0 - w;  // (1 - omega): the share of the non-equilibrium that survives
     const T keep_bulk = 1.0 - wb;

@@ -92,6 +92,11 @@ class Fluid {
 
   /// Moments of owned cell (i, j) (local indices) of the current state.
   Moments moments(std::int64_t i, std::int64_t j) const;
+  /// Whether the collision carries a subgrid model (an eddy viscosity to report).
+  bool has_subgrid_model() const;
+  /// The subgrid model's eddy viscosity (lattice units) at owned cell (i, j) of the current state
+  /// (Rr::eddy_viscosity); 0 without a subgrid model.
+  double eddy_viscosity(std::int64_t i, std::int64_t j) const;
   /// Stats over the owned cells (local, not reduced). `speed_limit` marks cells above it as bad.
   FieldStats stats(double speed_limit) const;
 

@@ -35,9 +35,10 @@ inline void pull(const ConstPlanes& src, std::ptrdiff_t c, std::ptrdiff_t stride
 
 /// Eight doubles as one GCC vector: the kernel computes eight cells per operation (AVX-512 with
 /// -march=native, split into narrower instructions elsewhere). The collision code is the same template for
-/// double and Vec8, and GCC contracts its a * b + c into FMAs (C++'s default -ffp-contract=fast) alike in
-/// both instantiations, so each lane rounds exactly like the scalar code and results do not depend on where
-/// a row is cut into vectors (regression decomposition_bitwise checks it on 1-4 ranks).
+/// double and Vec8, but GCC may contract its a * b + c into FMAs (C++'s default -ffp-contract=fast)
+/// differently in the two instantiations, so every bulk cell, the row's last ones included, is collided as a
+/// lane: a cell's lane within its vector does not change how it rounds, and results do not depend on where
+/// a decomposition cuts the rows (regression decomposition_bitwise checks it on 1-4 ranks).
 using Vec8 = double __attribute__((vector_size(64)));
 inline constexpr int kLanes = 8;
 /// Software prefetch distance, in cells (2 KiB ahead in every stream): the collision keeps the core busy long
@@ -126,12 +127,20 @@ void stream_collide_rows(const ConstPlanes& src, const Planes& dst, const LocalG
       if (node.at(c, kLanes)) node.set<Op, kForced>(src, c, kLanes, g.stride, op, fx, fy, f);
       for (int k = 0; k < 9; ++k) stream8(dst[k] + c, f[k]);
     }
-    for (; c < end; ++c) {
-      double f[9];
-      for (int k = 0; k < 9; ++k) f[k] = src[k][c + offset[k]];
+    if (c < end) {
+      // The row's last cells, fewer than eight, padded into one vector: every bulk cell is collided by the
+      // same vector code, so that where a decomposition cuts the rows does not change how a cell rounds
+      // (the compiler may contract a * b + c differently in the one-cell and eight-cell instantiations).
+      const int n = static_cast<int>(end - c);
+      Vec8 f[9];
+      for (int k = 0; k < 9; ++k) {
+        f[k] = Vec8{};
+        for (int l = 0; l < n; ++l) f[k][l] = src[k][c + l + offset[k]];
+      }
       op.template collide<kForced>(f, fx, fy);
-      if (node.at(c, 1)) node_update<Op, kForced>(*node.next++, src, g.stride, op, fx, fy, f);
-      for (int k = 0; k < 9; ++k) dst[k][c] = f[k];
+      if (node.at(c, n)) node.set<Op, kForced>(src, c, n, g.stride, op, fx, fy, f);
+      for (int k = 0; k < 9; ++k)
+        for (int l = 0; l < n; ++l) dst[k][c + l] = f[k][l];
     }
   }
 #if defined(__AVX512F__)
