@@ -23,6 +23,10 @@ import numpy as np
 
 ARGS = None
 RESULTS = []
+# wellbore-small.cfg with water breaks 162 bonds in its first stage on this repository's machine (seed 1;
+# with the 1000 x more viscous fluid it broke 3): docs/wellbore.md, "Water". The bound leaves room for
+# another CPU's round-off.
+WATER_STAGE1_MIN_BREAKS = 20
 
 
 def expect(ok, what):
@@ -125,6 +129,19 @@ def check_taylor_green_rr_order():
     expect_second_order("taylor-green rr", "taylor-green.cfg",
                         [(f"tg-rr-{n}", [f"domain.nx={n}", f"domain.ny={n}", "fluid.collision=rr"])
                          for n in (32, 64, 128)], "error_l2_rel")
+
+
+def check_double_shear_layer():
+    """double-shear-layer.cfg (128^2, rr) at Re = 1e4, and at Re = 1e6 with the bulk rate 1 and with the
+    Smagorinsky model, to t = 2 L / u0 on 2 ranks: each finishes and its kinetic energy never exceeds the
+    initial one (docs/double-shear-layer.md; BGK and TRT blow up at Re = 1e6)."""
+    for name, sets in (("dsl-rr-re1e4", []),
+                       ("dsl-rr-bulk-re1e6", ["fluid.viscosity=1e-6", "fluid.bulk_rate=1.0"]),
+                       ("dsl-rr-les-re1e6", ["fluid.viscosity=1e-6", "fluid.les=smagorinsky"])):
+        code, s, _, _ = run(inp("double-shear-layer.cfg"), name, sets=sets + ["output.interval=0"])
+        expect(code == 0 and s["status"] == "ok", f"{name} finishes (exit {code})")
+        ratio = s["kinetic_energy_max_ratio"]
+        expect(ratio <= 1.0, f"{name}: largest E / E(0) = {ratio:.9f} <= 1")
 
 
 def check_taylor_green_order():
@@ -446,11 +463,12 @@ def check_stage_list(text, s):
 
 
 def check_wellbore_small():
-    """wellbore-small.cfg on 2 ranks (docs/model.md §7): finishes in <= 300 s wall; the erosion ratio
-    is zero throughout the first stage, positive at the end and never decreases; broken_bonds > 0; the
-    series columns docs/wellbore.md lists exist; tools/plot writes erosion.png, probes.png and one snapshot per
-    stage."""
-    code, s, text, wall = run(inp("wellbore-small.cfg"), "wellbore-small", ranks=2)
+    """wellbore-small.cfg (water) on 2 ranks, its first two stages (docs/model.md §7; the whole schedule is
+    the README's main job): finishes in <= 300 s wall; bonds break in the first stage (with water the grains
+    are not held by the viscous damping of a 1000 x more viscous fluid: docs/wellbore.md, "Water"); the
+    erosion ratio never decreases and is positive at the end of the second stage; the series columns
+    docs/wellbore.md lists exist; tools/plot writes erosion.png, probes.png and one snapshot per stage."""
+    code, s, text, wall = run(inp("wellbore-small.cfg"), "wellbore-small", ranks=2, sets=["run.end_time=0.2"])
     expect(code == 0 and s is not None and s["status"] == "ok", f"wellbore-small exits 0 ({wall:.0f} s)")
     expect(wall <= 300.0, f"wall time {wall:.0f} s <= 300 s")
     check_stage_list(text, s)
@@ -462,8 +480,10 @@ def check_wellbore_small():
         interval = tomllib.load(f)["boundary"]["schedule_interval"]
     first = c["time_s"] <= interval * (1.0 + 1e-9)
     r = c["erosion_ratio"]
-    expect(np.all(r[first] == 0.0), f"erosion ratio zero in the first stage ({first.sum()} rows, max {r[first].max():.3g})")
-    expect(r[-1] > 0.0, f"erosion ratio at the end {r[-1]:.4g} > 0")
+    stage1_breaks = c["broken_bonds"][first].max()
+    expect(stage1_breaks >= WATER_STAGE1_MIN_BREAKS,
+           f"bonds break in the first stage ({stage1_breaks:.0f} >= {WATER_STAGE1_MIN_BREAKS})")
+    expect(r[-1] > 0.0, f"erosion ratio at the end of the second stage {r[-1]:.4g} > 0")
     expect(np.all(np.diff(r) >= 0.0), "erosion ratio never decreases")
     expect(s["broken_bonds"] > 0, f"broken_bonds {s['broken_bonds']} > 0")
     expect(s["erosion_ratio"] == r[-1] or abs(s["erosion_ratio"] - r[-1]) <= 1e-12,
@@ -474,12 +494,13 @@ def check_wellbore_small():
     expect(p.returncode == 0 and "erosion.png" in pngs and "probes.png" in pngs,
            f"tools/plot writes erosion.png and probes.png (exit {p.returncode})")
     snaps = [f for f in pngs if f.startswith("snapshot-")]
-    expect(len(snaps) >= 5, f"tools/plot writes a snapshot per stage ({len(snaps)})")
+    expect(len(snaps) >= 2, f"tools/plot writes a snapshot per stage ({len(snaps)})")
 
 
 def check_wellbore_restart():
-    """wellbore-small.cfg, a restart across rank counts: 8500 steps straight on 2 ranks == 7500 steps +
-    checkpoint on 2 ranks, restarted on 3 ranks to 8500 (grains eroding and leaving through the outlet): the erosion curve
+    """wellbore-small.cfg, a restart across rank counts: 30000 steps straight on 2 ranks == 27500 steps +
+    checkpoint on 2 ranks, restarted on 3 ranks to 30000 (0.11-0.12 s, bonds breaking at the start of the
+    second stage): the erosion curve
     (erosion_ratio, eroded and removed particles, broken bonds) of every check after the restart equal to
     <= 1e-12 relative; the probe speeds are reported (the fluid force on a grain is summed in another order
     on 3 ranks, the grains' collisions amplify that round-off, and with coupling.cover_tolerance a grain at
@@ -487,18 +508,19 @@ def check_wellbore_restart():
     recompute each grain where the straight run last did)."""
     cfg = inp("wellbore-small.cfg")
     sets = ["run.check_interval=50", "output.interval=0", "output.final=false"]
-    code, _, _, _ = run(cfg, "wellbore-straight", ranks=2, sets=sets + ["run.steps=8500"])
-    expect(code == 0, "straight run to step 8500 exits 0")
+    code, _, _, _ = run(cfg, "wellbore-straight", ranks=2, sets=sets + ["run.steps=30000"])
+    expect(code == 0, "straight run to step 30000 exits 0")
     code, _, _, _ = run(cfg, "wellbore-first", ranks=2,
-                        sets=sets + ["run.steps=7500", "output.checkpoint_interval=7500"])
-    checkpoint = os.path.join(ARGS.work, "wellbore-first", "checkpoint-7500.h5")
-    expect(code == 0 and os.path.exists(checkpoint), "first part exits 0 and writes checkpoint-7500.h5")
-    code, s, _, _ = run(cfg, "wellbore-second", ranks=3, sets=sets + ["run.steps=8500"], extra=["--restart", checkpoint])
-    expect(code == 0 and s["final_step"] == 8500, "restart on 3 ranks reaches step 8500")
+                        sets=sets + ["run.steps=27500", "output.checkpoint_interval=27500"])
+    checkpoint = os.path.join(ARGS.work, "wellbore-first", "checkpoint-27500.h5")
+    expect(code == 0 and os.path.exists(checkpoint), "first part exits 0 and writes checkpoint-27500.h5")
+    code, s, _, _ = run(cfg, "wellbore-second", ranks=3, sets=sets + ["run.steps=30000"],
+                        extra=["--restart", checkpoint])
+    expect(code == 0 and s["final_step"] == 30000, "restart on 3 ranks reaches step 30000")
     a, b = series("wellbore-straight"), series("wellbore-second")
     rows_a = {int(t): k for k, t in enumerate(a["step"])}
-    after = [(rows_a[int(t)], k) for k, t in enumerate(b["step"]) if 7500 < t <= 8500 and int(t) in rows_a]
-    expect(len(after) == 20, f"{len(after)} checks after the restart compared (20)")
+    after = [(rows_a[int(t)], k) for k, t in enumerate(b["step"]) if 27500 < t <= 30000 and int(t) in rows_a]
+    expect(len(after) == 50, f"{len(after)} checks after the restart compared (50)")
     worst = {}
     for key in ("erosion_ratio", "eroded_particles", "removed_particles", "broken_bonds", "probe_a_speed_m_s",
                 "probe_b_speed_m_s"):
@@ -508,8 +530,8 @@ def check_wellbore_restart():
     print("relative differences after the restart:", {k: f"{v:.3g}" for k, v in worst.items()})
     for key in ("erosion_ratio", "eroded_particles", "removed_particles", "broken_bonds"):
         expect(worst[key] <= 1e-12, f"{key} after the restart equal to {worst[key]:.2g} (<= 1e-12 relative)")
-    expect(a["erosion_ratio"][after[-1][0]] > 0.0, f"grains erode in the compared window (erosion ratio "
-                                                  f"{a['erosion_ratio'][after[-1][0]]:.3g} at step 8500)")
+    breaks = a["broken_bonds"][after[-1][0]] - a["broken_bonds"][after[0][0]]
+    expect(breaks > 0, f"bonds break in the compared window ({breaks:.0f})")
 
 
 def check_moving_disc_galilean():
