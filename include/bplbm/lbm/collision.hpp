@@ -206,25 +206,23 @@ template <class T>
 #endif
   } else {
     T r;
+    constexpr int kN = static_cast<int>(sizeof(T) / sizeof(double));
 #if defined(__AVX512F__)
-    static_assert(sizeof(T) % 64 == 0);
-    for (std::size_t o = 0; o < sizeof(T); o += 64) {
-      __m512d v;
-      __builtin_memcpy(&v, reinterpret_cast<const char*>(&x) + o, 64);
-      v = _mm512_sqrt_pd(v);
-      __builtin_memcpy(reinterpret_cast<char*>(&r) + o, &v, 64);
+    if constexpr (kN == 8) {
+      return (T)_mm512_sqrt_pd((__m512d)x);
     }
-#elif defined(__AVX__)
-    static_assert(sizeof(T) % 32 == 0);
-    for (std::size_t o = 0; o < sizeof(T); o += 32) {
-      __m256d v;
-      __builtin_memcpy(&v, reinterpret_cast<const char*>(&x) + o, 32);
-      v = _mm256_sqrt_pd(v);
-      __builtin_memcpy(reinterpret_cast<char*>(&r) + o, &v, 32);
-    }
-#else
-    for (int l = 0; l < static_cast<int>(sizeof(T) / sizeof(double)); ++l) r[l] = __builtin_sqrt(x[l]);
 #endif
+#if defined(__AVX__)
+    if constexpr (kN == 8) {
+      // Two halves in registers (shuffles, not a round trip through memory).
+      using Half = double __attribute__((vector_size(32)));
+      const Half lo = __builtin_shufflevector(x, x, 0, 1, 2, 3),
+                 hi = __builtin_shufflevector(x, x, 4, 5, 6, 7);
+      const Half slo = (Half)_mm256_sqrt_pd((__m256d)lo), shi = (Half)_mm256_sqrt_pd((__m256d)hi);
+      return __builtin_shufflevector(slo, shi, 0, 1, 2, 3, 4, 5, 6, 7);
+    }
+#endif
+    for (int l = 0; l < kN; ++l) r[l] = __builtin_sqrt(x[l]);
     return r;
   }
 }
