@@ -70,6 +70,21 @@ inline void stream8(double* p, const Vec8& v) {
   }
 }
 
+/// pull8() for the n < 8 cells from plane offset c (a row's last ones), the other lanes zero (a state at
+/// rest: rho = 1, u = 0).
+inline void pull_partial8(const ConstPlanes& src, std::ptrdiff_t c, int n,
+                          const std::array<std::ptrdiff_t, d2q9::kQ>& offset, Vec8* f) {
+  for (int k = 0; k < d2q9::kQ; ++k) {
+    f[k] = Vec8{};
+    for (int l = 0; l < n; ++l) f[k][l] = src[k][c + l + offset[k]];
+  }
+}
+/// Stores the first n lanes of f at plane offset c.
+inline void store_partial8(const Planes& dst, std::ptrdiff_t c, int n, const Vec8* f) {
+  for (int k = 0; k < d2q9::kQ; ++k)
+    for (int l = 0; l < n; ++l) dst[k][c + l] = f[k][l];
+}
+
 /// A Zou-He node's own update, from `src` into f: its pulled populations, reconstruct_zou_he(),
 /// then the collision unless that set them. Not inlined: one compiled copy for every kernel that calls it,
 /// so that a node's result does not depend on which path of which kernel reached it (the compiler may
@@ -133,14 +148,10 @@ void stream_collide_rows(const ConstPlanes& src, const Planes& dst, const LocalG
       // (the compiler may contract a * b + c differently in the one-cell and eight-cell instantiations).
       const int n = static_cast<int>(end - c);
       Vec8 f[9];
-      for (int k = 0; k < 9; ++k) {
-        f[k] = Vec8{};
-        for (int l = 0; l < n; ++l) f[k][l] = src[k][c + l + offset[k]];
-      }
+      pull_partial8(src, c, n, offset, f);
       op.template collide<kForced>(f, fx, fy);
       if (node.at(c, n)) node.set<Op, kForced>(src, c, n, g.stride, op, fx, fy, f);
-      for (int k = 0; k < 9; ++k)
-        for (int l = 0; l < n; ++l) dst[k][c + l] = f[k][l];
+      store_partial8(dst, c, n, f);
     }
   }
 #if defined(__AVX512F__)
@@ -206,14 +217,10 @@ void stream_collide_rows_field(const ConstPlanes& src, const Planes& dst, const 
     if (c < end) {
       const int n = static_cast<int>(end - c);
       Vec8 f[9];
-      for (int k = 0; k < 9; ++k) {
-        f[k] = Vec8{};
-        for (int l = 0; l < n; ++l) f[k][l] = src[k][c + l + offset[k]];
-      }
+      pull_partial8(src, c, n, offset, f);
       field_collide8<Vec8, Mask8, Op, kForced>(f, op, fx, fy, field, run, c, c - row, j, n);
       if (node.at(c, n)) node.set<Op, kForced>(src, c, n, g.stride, op, fx, fy, f);
-      for (int k = 0; k < 9; ++k)
-        for (int l = 0; l < n; ++l) dst[k][c + l] = f[k][l];
+      store_partial8(dst, c, n, f);
     }
     run.flush(field);
   }
