@@ -119,6 +119,7 @@ run::Analysis wellbore(const WellboreParams& in, std::shared_ptr<const dem::DemS
                                probe_speed(f, units, pa[0], pa[1]),
                                probe_speed(f, units, pb[0], pb[1])};
   };
+  a.planned_steps = planned_steps;
   a.at_end = [=](double, io::Summary& summary) {
     const lbm::Fluid& f = *fp;
     summary.set("planned_steps", planned_steps);

@@ -174,6 +174,15 @@ void TimeLoop::run() {
   if (settings_.write_final && last_output_step_ != step_) write_output();
   monitor_.finish();
   progress(true);
+  const std::int64_t done = step_ - start_step_;
+  if (plan_.analysis.planned_steps > 0 && done > 0) {
+    // At this run's speed (the time loop without its output), the whole schedule would take:
+    const double hours = compute_seconds() / static_cast<double>(done) *
+                         static_cast<double>(plan_.analysis.planned_steps) / 3600.0;
+    summary_.set("projected_whole_run_h", hours);
+    core::print_root(core::format("projected whole schedule: %.3g h at this run's speed (%lld planned steps)",
+                                  hours, static_cast<long long>(plan_.analysis.planned_steps)));
+  }
   if (plan_.analysis.at_end) plan_.analysis.at_end(monitor_.time_s(step_), summary_);
   write_summary("ok", 0, "done");
 }

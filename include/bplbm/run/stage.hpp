@@ -48,6 +48,9 @@ struct Analysis {
   std::function<void(double time_s, io::Summary&)> at_end;
   Stage track;  // the last stage of every step when set
   std::vector<StatePart> state;
+  /// The steps of the scene's whole schedule when a run may cover only part of it (0: none): the time loop
+  /// then prints and records the whole schedule's projected wall time at this run's speed.
+  std::int64_t planned_steps = 0;
 };
 
 }  // namespace bplbm::run
