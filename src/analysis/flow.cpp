@@ -188,19 +188,19 @@ run::Analysis energy(const lbm::Fluid& fluid, const core::Units& units) {
                        *track = {g.real_scalar("initial"), g.real_scalar("max_ratio")};
                      }});
   a.series_columns = {"kinetic_energy_m2_s2", "enstrophy_1_s2", "kinetic_energy_ratio"};
-  a.at_check = [=](double) {
+  // E, Z and E / E(0) of the current state, the largest ratio kept.
+  auto record = [=] {
     const auto [e, z] = measure();
     const double ratio = track->initial > 0.0 ? e / track->initial : 0.0;
     track->max_ratio = std::max(track->max_ratio, ratio);
     return std::vector<double>{e, z, ratio};
   };
+  a.at_check = [=](double) { return record(); };
   a.at_end = [=](double, io::Summary& summary) {
-    const auto [e, z] = measure();
-    const double ratio = track->initial > 0.0 ? e / track->initial : 0.0;
-    track->max_ratio = std::max(track->max_ratio, ratio);
-    summary.set("kinetic_energy_m2_s2", e);
-    summary.set("enstrophy_1_s2", z);
-    summary.set("kinetic_energy_ratio", ratio);
+    const std::vector<double> v = record();
+    summary.set("kinetic_energy_m2_s2", v[0]);
+    summary.set("enstrophy_1_s2", v[1]);
+    summary.set("kinetic_energy_ratio", v[2]);
     summary.set("kinetic_energy_initial_m2_s2", track->initial);
     summary.set("kinetic_energy_max_ratio", track->max_ratio);
   };

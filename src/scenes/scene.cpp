@@ -467,11 +467,12 @@ void derive(const Config& cfg, FluidSceneInput& in) {
         format("mrt rates s_e = %.6g, s_eps = %.6g, s_q = %.6g, s_nu = %.6g", m.s_e, m.s_eps, m.s_q, m.s_nu));
   }
   d.push_back(format("lattice viscosity = %.6g (tau - 1/2 = %.3g)", (tau - 0.5) / 3.0, tau - 0.5));
-  if (std::holds_alternative<lbm::Rr>(collision) && std::get<lbm::Rr>(collision).omega_bulk > 0.0) {
-    const double wb = std::get<lbm::Rr>(collision).omega_bulk;
+  const lbm::Rr* rr = std::get_if<lbm::Rr>(&collision);
+  if (rr != nullptr && rr->omega_bulk > 0.0) {
+    const double wb = rr->omega_bulk;
     d.push_back(format("bulk rate = %.6g (bulk viscosity %.6g lattice)", wb, (1.0 / wb - 0.5) / 3.0));
   }
-  if (std::holds_alternative<lbm::Rr>(collision) && std::get<lbm::Rr>(collision).les_factor > 0.0) {
+  if (rr != nullptr && rr->les_factor > 0.0) {
     // The eddy viscosity (C h)^2 |S| is 0 where the flow is smooth; a shear of the expected speed across
     // one cell, |S| ~ u / h, gives C^2 u (lattice units): the upper end of its range.
     const double c = cfg.real("fluid.smagorinsky_constant");
