@@ -3,7 +3,9 @@
 //
 // Usage:
 //   mpirun -np N kernel-bench [--sample FILE] [--nx 2000] [--ny 2000] [--h 5e-4] [--ratio 0.85]
-//                             [--tau 0.524] [--steps 8] [--repeats 11]
+//                             [--tau 0.524] [--collision trt] [--smagorinsky C]
+//                             [--weighting noble-torczynski] [--steps 8]
+//                             [--repeats 11]
 //
 //   --sample FILE  grains from a prepared sample (the wellbore preparation's OUTPUT_DIR/sample.h5, group
 //                  "dem": particle_x, particle_y, particle_radius in m), drawn with hydraulic radius
@@ -11,7 +13,10 @@
 //                  of radius 12-20 cells (the full wellbore's 6-10 mm at h = 0.5 mm), hydraulic radius
 //                  RATIO x radius, on a pitch of 2 RATIO x 20 + 1 cells jittered by up to a cell.
 //   --nx, --ny     lattice (periodic on every side; the grains move slowly, their fractions kept)
-//   --tau          TRT relaxation time (the full wellbore's is 0.524), magic parameter 1/4
+//   --tau          relaxation time (the TRT wellbore's was 0.524; with water it is 0.500024)
+//   --collision    trt (magic parameter 1/4) or rr (docs/model.md §3.5)
+//   --weighting    noble-torczynski (default) or linear (the water wellbore's)
+//   --smagorinsky  rr only: the Smagorinsky constant C (docs/model.md §3.6); 0 (default) is no subgrid model
 //   --steps        steps per timing; --repeats timings of each variant, interleaved; medians printed
 //
 // Variants, each an exchange_halo() + stream_collide() per step:
@@ -47,7 +52,9 @@ using namespace bplbm;
 struct Options {
   std::string sample;
   std::int64_t nx = 2000, ny = 2000;
-  double h = 5e-4, ratio = 0.85, tau = 0.524;
+  double h = 5e-4, ratio = 0.85, tau = 0.524, smagorinsky = 0.0;
+  std::string collision = "trt";
+  coupling::Weighting weighting = coupling::Weighting::kNobleTorczynski;
   int steps = 8, repeats = 11;
 };
 
@@ -79,6 +86,14 @@ Options parse(int argc, char** argv) {
     } else if (a == "--tau") {
       o.tau = number(a, value(i));
       if (o.tau <= 0.5) throw std::invalid_argument("--tau must exceed 0.5");
+    } else if (a == "--collision") {
+      o.collision = value(i);
+      if (o.collision != "trt" && o.collision != "rr")
+        throw std::invalid_argument("--collision takes trt or rr, not '" + o.collision + "'");
+    } else if (a == "--weighting") {
+      o.weighting = coupling::weighting_from_name(value(i));
+    } else if (a == "--smagorinsky") {
+      o.smagorinsky = number(a, value(i));
     } else if (a == "--steps") {
       o.steps = static_cast<int>(number(a, value(i)));
     } else if (a == "--repeats") {
@@ -88,6 +103,8 @@ Options parse(int argc, char** argv) {
     }
   }
   if (o.nx < 16 || o.ny < 16) throw std::invalid_argument("--nx and --ny must be at least 16");
+  if (o.smagorinsky > 0.0 && o.collision != "rr")
+    throw std::invalid_argument("--smagorinsky needs --collision rr");
   return o;
 }
 
@@ -131,14 +148,17 @@ int run(const Options& o) {
   lbm::SideSpecs sides;
   for (auto& s : sides) s.type = lbm::SideType::kPeriodic;
   lbm::FluidParams params;
-  params.collision = lbm::Trt::from_tau(o.tau, 0.25);
+  if (o.collision == "rr")
+    params.collision = lbm::Rr::from_tau(o.tau, o.smagorinsky);
+  else
+    params.collision = lbm::Trt::from_tau(o.tau, 0.25);
   lbm::Fluid fluid(dec, params, sides);
   fluid.initialise([](std::int64_t, std::int64_t) { return lbm::Moments{1.0, 0.001, 0.0}; }, nullptr);
 
   const std::vector<coupling::SolidDisc> discs = grains(o);
   lbm::SolidField field;
-  coupling::FieldCoverage coverage(discs.size(), dec.box(), fluid.grid(),
-                                   coupling::Weighting::kNobleTorczynski, o.tau, 0.05, true, field);
+  coupling::FieldCoverage coverage(discs.size(), dec.box(), fluid.grid(), o.weighting, o.tau, 0.05, true,
+                                   field);
   std::vector<lbm::SolidCell> shared;
   coverage.update(discs, field, shared);
 
@@ -206,11 +226,11 @@ int run(const Options& o) {
 
   if (rank == 0) {
     std::printf(
-        "kernel-bench: %lld x %lld cells on %d rank(s), %zu grains (%s), TRT tau %.4g, %d steps x %d "
-        "repeats\n",
+        "kernel-bench: %lld x %lld cells on %d rank(s), %zu grains (%s), %s tau %.7g (Smagorinsky C %g), "
+        "%s weighting, %d steps x %d repeats\n",
         static_cast<long long>(o.nx), static_cast<long long>(o.ny), ranks, discs.size(),
-        o.sample.empty() ? "hexagonal packing, radius 12-20 cells" : o.sample.c_str(), o.tau, o.steps,
-        o.repeats);
+        o.sample.empty() ? "hexagonal packing, radius 12-20 cells" : o.sample.c_str(), o.collision.c_str(),
+        o.tau, o.smagorinsky, coupling::weighting_name(o.weighting), o.steps, o.repeats);
     std::printf(
         "runs of eight: fluid %.1f %%, deep interior %.1f %%, one grain's edge %.1f %%, two grains %.1f %%, "
         "more %.2f %%; cells shared by grains %zu (rank 0)\n",

@@ -187,16 +187,23 @@ TEST(Coupling, DenseFieldGivesWhatTheCellListGives) {
 // The recursive-regularized operator with a Smagorinsky model and the bulk rate 1 (the water wellbore's),
 // at tau - 1/2 = 1e-5: the field path (generic blend after the collision) against the list path.
 TEST(Coupling, RrDenseFieldGivesWhatTheCellListGives) {
-  const lbm::CollisionModel rr = lbm::Rr::from_tau(0.50001, 0.15, 1.0);
-  const Result a = run_moving(MPI_COMM_WORLD, 40, false, 0.05, true, rr);
-  const Result b = run_moving(MPI_COMM_WORLD, 40, true, 0.05, true, rr);
-  ASSERT_EQ(a.fields.size(), b.fields.size());
-  for (std::size_t q = 0; q < a.fields.size(); ++q) ASSERT_NEAR(a.fields[q], b.fields[q], 1e-13);
-  for (std::size_t d = 0; d < a.forces.size(); ++d) {
-    const double scale = std::abs(a.forces[d].fx) + std::abs(a.forces[d].fy);
-    EXPECT_GT(scale, 0.0);
-    EXPECT_NEAR(a.forces[d].fx, b.forces[d].fx, 1e-12 * scale);
-    EXPECT_NEAR(a.forces[d].fy, b.forces[d].fy, 1e-12 * scale);
+  // The field path blends rr's and the solid rule's raw moments (solid_field.hpp), the list path the
+  // populations of rr's collision and of the rule: equal to round-off. With and without the subgrid model
+  // and the bulk rate.
+  for (const lbm::Rr& op : {lbm::Rr::from_tau(0.50001, 0.15, 1.0), lbm::Rr::from_tau(0.50001, 0.0)}) {
+    const lbm::CollisionModel rr = op;
+    const Result a = run_moving(MPI_COMM_WORLD, 40, false, 0.05, true, rr);
+    const Result b = run_moving(MPI_COMM_WORLD, 40, true, 0.05, true, rr);
+    ASSERT_EQ(a.fields.size(), b.fields.size());
+    for (std::size_t q = 0; q < a.fields.size(); ++q)
+      ASSERT_NEAR(a.fields[q], b.fields[q], 1e-13) << "les factor " << op.les_factor;
+    for (std::size_t d = 0; d < a.forces.size(); ++d) {
+      const double scale = std::abs(a.forces[d].fx) + std::abs(a.forces[d].fy);
+      EXPECT_GT(scale, 0.0);
+      EXPECT_NEAR(a.forces[d].fx, b.forces[d].fx, 1e-12 * scale);
+      EXPECT_NEAR(a.forces[d].fy, b.forces[d].fy, 1e-12 * scale);
+      EXPECT_NEAR(a.forces[d].torque, b.forces[d].torque, 1e-10 * scale);
+    }
   }
 }
 

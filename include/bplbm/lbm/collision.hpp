@@ -287,18 +287,19 @@ struct Rr {
     return (tau_eff - tau0) / 3.0;
   }
 
+  /// A cell's nine raw moments of the shifted populations: sum f~ (= rho - 1), sum e f~ (px, py) and sum
+  /// e_x^a e_y^b f~ for (a, b) = (2, 0), (0, 2), (1, 1), (2, 1), (1, 2), (2, 2). D2Q9 carries exactly these.
+  template <class T>
+  struct RawMoments {
+    T drho, px, py, rxx, ryy, pxy, rxxy, rxyy, rxxyy;
+  };
+
+  /// The post-collision raw moments of the (shifted) populations `f`, given rho - 1, rho, 1/rho, the
+  /// momentum j and the equilibrium velocity u (= (j + F/2) / rho) made from them by the caller.
   template <bool kForced, class T>
-  [[gnu::always_inline]] inline void collide(T* f, double fx, double fy) const {
-    const T drho = f[0] + f[1] + f[2] + f[3] + f[4] + f[5] + f[6] + f[7] + f[8];
-    const T rho = 1.0 + drho;
-    const T inv_rho = 1.0 / rho;
-    const T jx = f[1] - f[3] + f[5] - f[6] - f[7] + f[8];
-    const T jy = f[2] - f[4] + f[5] + f[6] - f[7] - f[8];
-    T ux = jx * inv_rho, uy = jy * inv_rho;
-    if constexpr (kForced) {
-      ux += 0.5 * fx * inv_rho;
-      uy += 0.5 * fy * inv_rho;
-    }
+  [[gnu::always_inline]] inline RawMoments<T> post_collision(const T* f, const T& drho, const T& rho,
+                                                             const T& inv_rho, const T& ux, const T& uy,
+                                                             double fx, double fy) const {
     // Second raw moments of the shifted populations (the weights' own are 1/3, 1/3, 0), and the
     // non-equilibrium Hermite coefficients: sum (e_x^2 - 1/3) f - rho ux^2 = m_xx - drho / 3 - rho ux^2.
     const T diag = f[5] + f[6] + f[7] + f[8];
@@ -330,23 +331,44 @@ struct Rr {
     const T pxyy = eyy * ux + keep * (ux * ayy + 2.0 * (uy * axy));
     const T pxxyy = exx * (uy * uy) + keep * ((uy * uy) * axx + (ux * ux) * ayy + 4.0 * ((ux * uy) * axy));
     // Back to raw moments of the shifted populations (M_xx = A_xx + rho/3, M_xxy = A_xxy + jy/3,
-    // M_xxyy = A_xxyy + (A_xx + A_yy)/3 + rho/9, less the weights' 1/3, 0 and 1/9), then to populations.
+    // M_xxyy = A_xxyy + (A_xx + A_yy)/3 + rho/9, less the weights' 1/3, 0 and 1/9).
     const T rxx = pxx + drho * (1.0 / 3.0), ryy = pyy + drho * (1.0 / 3.0);
     const T rxxy = pxxy + py * (1.0 / 3.0), rxyy = pxyy + px * (1.0 / 3.0);
     const T rxxyy = pxxyy + (pxx + pyy) * (1.0 / 3.0) + drho * (1.0 / 9.0);
-    f[0] = drho - rxx - ryy + rxxyy;
-    const T sx = rxx - rxxyy, sy = ryy - rxxyy;  // f1 + f3, f2 + f4
-    const T ax = px - rxyy, ay = py - rxxy;      // f1 - f3, f2 - f4
+    return {drho, px, py, rxx, ryy, pxy, rxxy, rxyy, rxxyy};
+  }
+
+  /// The shifted populations whose raw moments are `m` (the inverse of the moment map on D2Q9).
+  template <class T>
+  [[gnu::always_inline]] static inline void populations(T* f, const RawMoments<T>& m) {
+    f[0] = m.drho - m.rxx - m.ryy + m.rxxyy;
+    const T sx = m.rxx - m.rxxyy, sy = m.ryy - m.rxxyy;  // f1 + f3, f2 + f4
+    const T ax = m.px - m.rxyy, ay = m.py - m.rxxy;      // f1 - f3, f2 - f4
     f[1] = 0.5 * (sx + ax);
     f[3] = 0.5 * (sx - ax);
     f[2] = 0.5 * (sy + ay);
     f[4] = 0.5 * (sy - ay);
-    const T d_plus = rxxyy + pxy, d_minus = rxxyy - pxy;  // f5 + f7 and f6 + f8 are their halves
-    const T c_plus = rxxy + rxyy, c_minus = rxxy - rxyy;
+    const T d_plus = m.rxxyy + m.pxy, d_minus = m.rxxyy - m.pxy;  // f5 + f7 and f6 + f8 are their halves
+    const T c_plus = m.rxxy + m.rxyy, c_minus = m.rxxy - m.rxyy;
     f[5] = 0.25 * (d_plus + c_plus);
     f[7] = 0.25 * (d_plus - c_plus);
     f[6] = 0.25 * (d_minus + c_minus);
     f[8] = 0.25 * (d_minus - c_minus);
+  }
+
+  template <bool kForced, class T>
+  [[gnu::always_inline]] inline void collide(T* f, double fx, double fy) const {
+    const T drho = f[0] + f[1] + f[2] + f[3] + f[4] + f[5] + f[6] + f[7] + f[8];
+    const T rho = 1.0 + drho;
+    const T inv_rho = 1.0 / rho;
+    const T jx = f[1] - f[3] + f[5] - f[6] - f[7] + f[8];
+    const T jy = f[2] - f[4] + f[5] + f[6] - f[7] - f[8];
+    T ux = jx * inv_rho, uy = jy * inv_rho;
+    if constexpr (kForced) {
+      ux += 0.5 * fx * inv_rho;
+      uy += 0.5 * fy * inv_rho;
+    }
+    populations(f, post_collision<kForced>(f, drho, rho, inv_rho, ux, uy, fx, fy));
   }
 };
 

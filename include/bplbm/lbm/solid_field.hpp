@@ -190,11 +190,12 @@ template <class V>
 ///   p = (a - B) f^eq+(u) + B f^eq+(U_s) - a f+,  m = (b + B) f^eq-(u) + B f^eq-(U_s) - (b/2 + B) (f_k -
 ///   f_o), f_k += p + m,  f_o += p - m,
 /// about half the operations of making the fluid and the solid updates apart and blending them. Inner
-/// lanes take a = B = 1, b = -1, which gives f^eq(rho, U_s). Other models collide apart and are blended
-/// after. Either way a lane equals the list path (and a fluid lane Trt::collide()) to round-off only.
-/// The momentum to the solids, -B sum_k Omega^S_k e_k, is summed in closed form: the antisymmetric parts
-/// of the equilibria sum to rho (U_s + u) / 2 and those of the populations to j, so it is
-/// B (2 j - rho (U_s + u)); inner lanes take j - rho U_s.
+/// lanes take a = B = 1, b = -1, which gives f^eq(rho, U_s). For Rr the blend is made on the nine raw
+/// moments that rr relaxes, before its one map back to populations (about half the operations of a
+/// collision and a blend apart). Other models collide apart and are blended after. Either way a lane equals
+/// the list path (and a fluid lane Trt::collide()) to round-off only. The momentum to the solids, -B sum_k
+/// Omega^S_k e_k, is summed in closed form: the antisymmetric parts of the equilibria sum to rho (U_s + u) /
+/// 2 and those of the populations to j, so it is B (2 j - rho (U_s + u)); inner lanes take j - rho U_s.
 template <class V, class M, class Op, bool kForced>
 [[gnu::always_inline]] inline void psm_collide8(V* f, const Op& op, double fx, double fy, const V& drho,
                                                 const V& rho, const V& jx, const V& jy, const V& usx,
@@ -249,6 +250,34 @@ template <class V, class M, class Op, bool kForced>
     pair(2, 4, s1, kW1, usy, uy, fy);
     pair(5, 7, s2, kW2, usx + usy, ux + uy, fx + fy);
     pair(6, 8, s2, kW2, usy - usx, uy - ux, fy - fx);
+  } else if constexpr (std::is_same_v<Op, Rr>) {
+    // In moment space (rr collides there anyway): rr's post-collision raw moments, the solid rule's, the
+    // blend of the two, and one map back to populations. With second-order equilibria the solid rule's
+    // moments are, by parity, the even raw moments of f plus those of f^eq(U_s) - f^eq(u), the odd ones
+    // those of f^eq(U_s) + f^eq(u) less f's: rho U u, rho U u + rho/3 delta, rho U_y / 3, rho U_x / 3
+    // and rho/9 + rho |U|^2 / 3 for U = U_s, u. Inner lanes take the moments of f^eq(U_s) itself.
+    using Moments = Rr::RawMoments<V>;
+    const Moments mf = op.template post_collision<kForced>(f, drho, rho, inv_rho, ux, uy, fx, fy);
+    const V diag = f[5] + f[6] + f[7] + f[8];
+    const V mxx = f[1] + f[3] + diag, myy = f[2] + f[4] + diag, mxy = f[5] - f[6] + f[7] - f[8];
+    const V mxxy = f[5] + f[6] - f[7] - f[8], mxyy = f[5] - f[6] - f[7] + f[8];
+    const V rsx = rho * usx, rsy = rho * usy, rux = rho * ux, ruy = rho * uy;
+    const V sxx = rsx * usx, syy = rsy * usy, fxx = rux * ux, fyy = ruy * uy;
+    const V third = drho * (1.0 / 3.0);
+    auto blend = [&](const V& fluid, const V& solid, const V& inner) {
+      return is_inner ? inner : fluid + w * (solid - fluid);
+    };
+    const Moments m{drho,
+                    blend(mf.px, (rsx + rux) - jx, rsx),
+                    blend(mf.py, (rsy + ruy) - jy, rsy),
+                    blend(mf.rxx, mxx + (sxx - fxx), third + sxx),
+                    blend(mf.ryy, myy + (syy - fyy), third + syy),
+                    blend(mf.pxy, mxy + (rsx * usy - rux * uy), rsx * usy),
+                    blend(mf.rxxy, (rsy + ruy) * (1.0 / 3.0) - mxxy, rsy * (1.0 / 3.0)),
+                    blend(mf.rxyy, (rsx + rux) * (1.0 / 3.0) - mxyy, rsx * (1.0 / 3.0)),
+                    blend(mf.rxxyy, diag + ((sxx + syy) - (fxx + fyy)) * (1.0 / 3.0),
+                          drho * (1.0 / 9.0) + (sxx + syy) * (1.0 / 3.0))};
+    Rr::populations(f, m);
   } else {
     const V pre[kQ] = {f[0], f[1], f[2], f[3], f[4], f[5], f[6], f[7], f[8]};
     bool all_solid = true;
