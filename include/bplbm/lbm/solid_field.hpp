@@ -104,10 +104,22 @@ template <class V>
   usy = field.uy[s] + field.omega[s] * (x - field.x[s]);
 }
 
-/// The x of the centres of the eight cells from local column i0, one per lane.
+/// The number of lanes of the vector type V.
+template <class V>
+inline constexpr int kLanesOf = static_cast<int>(sizeof(V) / sizeof(double));
+
+/// {0, 1, 2, ...}: each lane's index.
+template <class V>
+[[gnu::always_inline]] inline V lane_index() {
+  V v{};
+  for (int l = 0; l < kLanesOf<V>; ++l) v[l] = l;
+  return v;
+}
+
+/// The x of the centres of the cells from local column i0, one per lane.
 template <class V>
 [[gnu::always_inline]] inline V lane_centres(const SolidField& field, std::int64_t i0) {
-  return (static_cast<double>(field.xs + i0) + 0.5) + V{0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0};
+  return (static_cast<double>(field.xs + i0) + 0.5) + lane_index<V>();
 }
 
 /// What the kernels of a run of one solid need of its eight cells (from local column i0 of local row j):
@@ -313,28 +325,70 @@ template <class V, class M, class Op, bool kForced>
   gy = is_inner ? jy - rho * usy : w * (2.0 * jy - rho * (usy + uy));
 }
 
-/// Lane l's bit, one per lane: {1, 2, 4, ..., 128}.
+/// Lane l's bit, one per lane: {1, 2, 4, ...}.
 template <class M>
 [[gnu::always_inline]] inline M lane_bits() {
-  return M{1, 2, 4, 8, 16, 32, 64, 128};
+  M m{};
+  for (int l = 0; l < static_cast<int>(sizeof(M) / sizeof(m[0])); ++l) m[l] = std::int64_t{1} << l;
+  return m;
+}
+
+/// Whether a run of one solid's edge is collided as two halves of four lanes: where the vectors hold four
+/// doubles (AVX2), a GCC vector of eight is two registers per value, and the edge's collisions, with about
+/// thirty values live, spill most of them to the stack; half as many values fit (docs/kernel-notes.md).
+#if defined(__AVX512F__)
+inline constexpr bool kHalvedEdges = true;
+#else
+inline constexpr bool kHalvedEdges = true;
+#endif
+
+/// The lanes of a run of one solid's edge (cells i0.. of local row j, plane offset c; bit l of `inner`
+/// set where lane l is a deep interior cell): psm_collide8() with every solid lane's velocity from solid
+/// `id`, and no codes read; (gx, gy, gt) return the lanes' momentum and torque to the solid.
+template <class V, class M, class Op, bool kForced>
+[[gnu::always_inline]] inline void one_solid_lanes(V* f, const Op& op, double fx, double fy,
+                                                   const SolidField& field, std::int32_t id, unsigned inner,
+                                                   std::ptrdiff_t c, std::int64_t i0, std::int64_t j, V& gx,
+                                                   V& gy, V& gt) {
+  const M is_inner = (lane_bits<M>() & static_cast<std::int64_t>(inner)) != 0;
+  const detail::OneSolidLanes<V> l(field, id, i0, j, f);
+  V w;
+  __builtin_memcpy(&w, &field.weight[static_cast<std::size_t>(c)], sizeof(V));
+  psm_collide8<V, M, Op, kForced>(f, op, fx, fy, l.drho, l.rho, l.jx, l.jy, l.usx, l.usy, w, is_inner, gx,
+                                  gy);
+  gt = l.torque(field, gx, gy);
 }
 
 /// Eight cells of one run_class one_solid_run(id, inner) (cells i0..i0+7 of local row j, plane offset c):
-/// psm_collide8() with every solid lane's velocity from solid `id`, and no codes read.
+/// one_solid_lanes(), in two halves where kHalvedEdges; the solid takes the momentum of the eight.
 template <class V, class M, class Op, bool kForced>
 [[gnu::always_inline]] inline void one_solid_collide8(V* f, const Op& op, double fx, double fy,
                                                       SolidField& field, MomentumRun<V>& run,
                                                       std::ptrdiff_t c, std::int64_t i0, std::int64_t j,
                                                       std::int32_t run_class) {
   const std::int32_t id = SolidField::run_solid(run_class);
-  const M is_inner = (lane_bits<M>() & static_cast<std::int64_t>(SolidField::run_inner(run_class))) != 0;
-  const detail::OneSolidLanes<V> l(field, id, i0, j, f);
-  V w;
-  __builtin_memcpy(&w, &field.weight[static_cast<std::size_t>(c)], sizeof(V));
-  V gx, gy;
-  psm_collide8<V, M, Op, kForced>(f, op, fx, fy, l.drho, l.rho, l.jx, l.jy, l.usx, l.usy, w, is_inner, gx,
-                                  gy);
-  run.add(field, id, gx, gy, l.torque(field, gx, gy));
+  const unsigned inner = SolidField::run_inner(run_class);
+  V gx, gy, gt;
+  if constexpr (kHalvedEdges && detail::kLanesOf<V> == 8) {
+    using H = double __attribute__((vector_size(32)));
+    using HM = std::int64_t __attribute__((vector_size(32)));
+    H lo[d2q9::kQ], hi[d2q9::kQ];
+    for (int k = 0; k < d2q9::kQ; ++k) {
+      lo[k] = __builtin_shufflevector(f[k], f[k], 0, 1, 2, 3);
+      hi[k] = __builtin_shufflevector(f[k], f[k], 4, 5, 6, 7);
+    }
+    H gx_lo, gy_lo, gt_lo, gx_hi, gy_hi, gt_hi;
+    one_solid_lanes<H, HM, Op, kForced>(lo, op, fx, fy, field, id, inner, c, i0, j, gx_lo, gy_lo, gt_lo);
+    one_solid_lanes<H, HM, Op, kForced>(hi, op, fx, fy, field, id, inner >> 4, c + 4, i0 + 4, j, gx_hi, gy_hi,
+                                        gt_hi);
+    for (int k = 0; k < d2q9::kQ; ++k) f[k] = __builtin_shufflevector(lo[k], hi[k], 0, 1, 2, 3, 4, 5, 6, 7);
+    gx = __builtin_shufflevector(gx_lo, gx_hi, 0, 1, 2, 3, 4, 5, 6, 7);
+    gy = __builtin_shufflevector(gy_lo, gy_hi, 0, 1, 2, 3, 4, 5, 6, 7);
+    gt = __builtin_shufflevector(gt_lo, gt_hi, 0, 1, 2, 3, 4, 5, 6, 7);
+  } else {
+    one_solid_lanes<V, M, Op, kForced>(f, op, fx, fy, field, id, inner, c, i0, j, gx, gy, gt);
+  }
+  run.add(field, id, gx, gy, gt);
 }
 
 /// psm_collide8() for eight cells whose solids' motions are given per lane (centre (sx, sy), velocity
