@@ -1,10 +1,11 @@
-// bplbm-mpi: mpirun -np N bplbm-mpi FILE.cfg [--set section.key=value ...] [--restart CHECKPOINT.h5] [PETSc
-// options]
+// bplbm-mpi: mpirun -np N bplbm-mpi FILE.cfg [--set section.key=value ...] [--restart CHECKPOINT.h5 | latest]
+// [--wall-limit SECONDS] [PETSc options]
 //
 // Thin driver: parse the command line and the input, build the scene, run its time loop.
 #include <mpi.h>
 #include <petscsys.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -16,6 +17,7 @@
 #include "bplbm/core/config.hpp"
 #include "bplbm/core/error.hpp"
 #include "bplbm/core/log.hpp"
+#include "bplbm/core/stop_request.hpp"
 #include "bplbm/io/checkpoint.hpp"
 #include "bplbm/run/time_loop.hpp"
 #include "bplbm/scenes/scene.hpp"
@@ -26,9 +28,13 @@ namespace {
 using namespace bplbm;
 
 const char* kUsage =
-    "usage: mpirun -np N bplbm-mpi FILE.cfg [--set section.key=value ...] [--restart CHECKPOINT.h5] [PETSc "
-    "options]\n"
+    "usage: mpirun -np N bplbm-mpi FILE.cfg [--set section.key=value ...] [--restart CHECKPOINT.h5 | "
+    "latest]\n"
+    "                                      [--resume] [--wall-limit SECONDS] [PETSc options]\n"
     "       bplbm-mpi --help | --help-keys\n"
+    "--restart latest (or --resume) continues from the newest checkpoint in output.dir that matches the\n"
+    "input, or starts afresh there if it holds none. --wall-limit sets run.wall_limit. SIGTERM, SIGINT and\n"
+    "SIGUSR1 stop the run at the next step with a checkpoint (exit 5).\n"
     "PETSc options (one leading '-') come after FILE.cfg; each takes the next argument as its value unless\n"
     "that argument starts with '-'.\n"
     "Input keys are documented in inputs/README.md (bplbm-mpi --help-keys prints the table).\n";
@@ -76,6 +82,18 @@ CommandLine parse_command_line(int argc, char** argv) {
       }
     } else if (arg == "--restart") {
       cl.restart = value_of("--restart");
+    } else if (arg == "--resume") {
+      cl.restart = "latest";
+    } else if (arg == "--wall-limit") {
+      const int index = a;
+      const std::string v = value_of("--wall-limit");
+      if (!v.empty()) {
+        try {
+          cl.overrides.push_back(core::parse_set_argument("run.wall_limit=" + v, index));
+        } catch (const core::InputError& e) {
+          if (cl.error.empty()) cl.error = e.what();
+        }
+      }
     } else if (arg.rfind("--", 0) == 0) {
       if (cl.error.empty()) cl.error = "unknown option '" + arg + "'";
     } else if (arg.rfind("-", 0) == 0 && arg.size() > 1) {
@@ -167,6 +185,44 @@ void prepare_output_dir(const core::Config& cfg) {
   }
 }
 
+/// The newest checkpoint-<step>.h5 in `dir` whose header reads and whose configuration the input may
+/// continue, or "" when there is none. Rank 0 lists the directory; the headers are read collectively, so a
+/// checkpoint is skipped (and said so) on every rank alike. Collective.
+std::string latest_checkpoint(const core::Config& cfg, const std::string& dir) {
+  std::string listing;  // "step path\n" per checkpoint, newest first
+  if (core::is_root()) {
+    std::vector<std::pair<long long, std::string>> found;
+    std::error_code ec;
+    for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) {
+      const std::string name = entry.path().filename().string();
+      const std::string head = "checkpoint-", tail = ".h5";
+      if (name.size() <= head.size() + tail.size() || name.rfind(head, 0) != 0 ||
+          name.compare(name.size() - tail.size(), tail.size(), tail) != 0)
+        continue;
+      const std::string digits = name.substr(head.size(), name.size() - head.size() - tail.size());
+      if (digits.find_first_not_of("0123456789") != std::string::npos) continue;
+      found.emplace_back(std::stoll(digits), entry.path().string());
+    }
+    std::sort(found.begin(), found.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+    for (const auto& [step, path] : found) listing += path + "\n";
+  }
+  int n = static_cast<int>(listing.size());
+  MPI_Bcast(&n, 1, MPI_INT, 0, MPI_COMM_WORLD);
+  listing.resize(static_cast<std::size_t>(n));
+  MPI_Bcast(listing.data(), n, MPI_CHAR, 0, MPI_COMM_WORLD);
+  std::istringstream lines(listing);
+  for (std::string path; std::getline(lines, path);) {
+    try {
+      const io::CheckpointHeader header = io::read_checkpoint_header(MPI_COMM_WORLD, path);
+      scenes::check_restart_compatible(cfg, header.config_text, path);
+      return path;
+    } catch (const core::Error& e) {
+      core::warn_root("--restart latest: skipping " + path + ": " + e.what());
+    }
+  }
+  return "";
+}
+
 /// Rank 0: the start-up print-out (header, resolved configuration, derived quantities, warnings).
 void print_startup(const std::string& header, const std::string& input, const std::string& config_text,
                    const std::vector<std::string>& derived, const std::vector<std::string>& warnings) {
@@ -199,10 +255,17 @@ int run_program(const CommandLine& cl) {
   run::TimeLoop loop(*scene.monitor, scene.settings, std::move(scene.plan));
   loop.print_stages();
   try {
-    if (!cl.restart.empty()) {
-      const io::CheckpointHeader header = io::read_checkpoint_header(MPI_COMM_WORLD, cl.restart);
-      scenes::check_restart_compatible(cfg, header.config_text, cl.restart);
-      loop.restart_from(cl.restart, header);
+    std::string restart = cl.restart;
+    if (restart == "latest") {
+      restart = latest_checkpoint(cfg, cfg.string("output.dir"));
+      core::print_root(restart.empty() ? "--restart latest: no checkpoint in " + cfg.string("output.dir") +
+                                             " to continue from; starting at step 0"
+                                       : "--restart latest: continuing from " + restart);
+    }
+    if (!restart.empty()) {
+      const io::CheckpointHeader header = io::read_checkpoint_header(MPI_COMM_WORLD, restart);
+      scenes::check_restart_compatible(cfg, header.config_text, restart);
+      loop.restart_from(restart, header);
     }
     loop.run();
   } catch (const core::Error& e) {
@@ -225,12 +288,15 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "error: PETSc initialisation failed\n");
     return 1;
   }
+  core::install_stop_handlers();  // after PETSc's own handlers, which they replace for these signals
   int code = 0;
   try {
     code = run_program(cl);
   } catch (const core::Error& e) {
     // Errors of type core::Error are raised on every rank alike (collective), so all ranks leave together.
-    if (core::is_root()) std::fprintf(stderr, "error: %s\n", e.what());
+    if (core::is_root())
+      std::fprintf(stderr, "%s: %s\n", e.code() == core::ExitCode::kInterrupted ? "interrupted" : "error",
+                   e.what());
     code = static_cast<int>(e.code());
   } catch (const std::bad_alloc&) {
     std::fprintf(stderr, "error: out of memory\n");

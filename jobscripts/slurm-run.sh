@@ -12,6 +12,10 @@
 #   SET          "key=value key=value"  settings overriding the input (each becomes --set key=value)
 #   SRUN_ARGS    extra srun arguments   (default --cpu-bind=cores)
 #   REPO         repository root        (default the directory sbatch was called from)
+# Time limit: SLURM sends SIGUSR1 to every task 120 s before --time (--signal); the solver writes a
+# checkpoint, the fields and summary.json ("interrupted") and exits with 5, and the job requeues itself
+# (--requeue; set REQUEUE=0 to stop instead). Every start is --restart latest: a requeued job continues
+# from the newest checkpoint in output.dir, a first one starts afresh.
 #SBATCH --job-name=bplbm-run
 #SBATCH --nodes=1
 #SBATCH --ntasks-per-node=32
@@ -20,6 +24,9 @@
 ##SBATCH --partition=PARTITION
 ##SBATCH --account=ACCOUNT
 #SBATCH --output=bplbm-run-%j.out
+#SBATCH --signal=USR1@120
+#SBATCH --requeue
+#SBATCH --open-mode=append
 
 set -euo pipefail
 
@@ -36,4 +43,12 @@ sets=()
 for kv in ${SET:-}; do sets+=(--set "$kv"); done
 
 # shellcheck disable=SC2086  # SRUN_ARGS is a list of words
-exec srun ${SRUN_ARGS:---cpu-bind=cores} build/bplbm-mpi "$INPUT" ${sets[@]+"${sets[@]}"}
+set +e
+srun ${SRUN_ARGS:---cpu-bind=cores} build/bplbm-mpi "$INPUT" ${sets[@]+"${sets[@]}"} --restart latest
+code=$?
+set -e
+if [[ $code -eq 5 && "${REQUEUE:-1}" == 1 ]]; then
+  echo "bplbm-run: interrupted with a checkpoint (exit 5); requeueing job $SLURM_JOB_ID"
+  scontrol requeue "$SLURM_JOB_ID"
+fi
+exit "$code"

@@ -105,6 +105,12 @@ FluidMonitor::Measure FluidMonitor::measure() const {
 
 void FluidMonitor::restarted() {
   last_ = measure();
+  if (saved_reference_) {  // the drift goes on from t = 0, as in a run that was not cut
+    initial_mass_ = saved_reference_->first;
+    initial_deviation_ = saved_reference_->second;
+    saved_reference_.reset();
+    return;
+  }
   const auto& d = fluid_.decomposition();
   initial_mass_ = static_cast<double>(d.nx() * d.ny()) + last_.mass_deviation;
   initial_deviation_ = last_.mass_deviation;
@@ -191,7 +197,14 @@ void FluidMonitor::write_checkpoint(const std::string& path, const io::Checkpoin
   const lbm::Planes& p = fluid_.current();
   std::array<io::LocalField, 9> fields;
   for (int k = 0; k < 9; ++k) fields[k] = io::LocalField{p[k] + g.index(0, 0), g.stride};
-  io::write_checkpoint(fluid_.decomposition().comm(), path, io_box(fluid_), header, fields, groups);
+  // The mass drift's reference travels too (group "fluid_monitor"), so that a continued run's series
+  // equals a straight one's.
+  std::vector<std::pair<std::string, io::ArrayGroup>> all = groups;
+  io::ArrayGroup reference;
+  reference.real_scalars["initial_mass"] = initial_mass_;
+  reference.real_scalars["initial_mass_deviation"] = initial_deviation_;
+  all.emplace_back("fluid_monitor", std::move(reference));
+  io::write_checkpoint(fluid_.decomposition().comm(), path, io_box(fluid_), header, fields, all);
 }
 
 void FluidMonitor::validate_restart(const std::string& path, const io::CheckpointHeader& header) {
@@ -210,6 +223,11 @@ void FluidMonitor::read_restart(const std::string& path, const io::CheckpointHea
   std::array<io::LocalFieldMut, 9> fields;
   for (int k = 0; k < 9; ++k) fields[k] = io::LocalFieldMut{p[k] + g.index(0, 0), g.stride};
   io::read_checkpoint_populations(fluid_.decomposition().comm(), path, io_box(fluid_), fields);
+  if (io::has_array_group(path, "fluid_monitor")) {  // older checkpoints measure the drift from the restart
+    const io::ArrayGroup reference = io::read_array_group(path, "fluid_monitor");
+    saved_reference_ = std::make_pair(reference.real_scalar("initial_mass"),
+                                      reference.real_scalar("initial_mass_deviation"));
+  }
   restarted_ = true;
 }
 

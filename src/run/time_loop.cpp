@@ -4,6 +4,7 @@
 
 #include "bplbm/core/error.hpp"
 #include "bplbm/core/log.hpp"
+#include "bplbm/core/stop_request.hpp"
 
 namespace bplbm::run {
 
@@ -152,6 +153,7 @@ void TimeLoop::run() {
     }
   }
   monitor_.begin();
+  const std::int64_t poll = stop_poll_interval();
   if (settings_.output_interval > 0 && !restarted_) write_output();
   loop_start_ = MPI_Wtime();
   io_before_loop_ = timers_.seconds(stage_io_);
@@ -168,6 +170,10 @@ void TimeLoop::run() {
     if (check_step || output_now || checkpoint_now) check_and_record(check_step);
     if (output_now) write_output();
     if (checkpoint_now) write_checkpoint();
+    if (!last && step_ % poll == 0) {
+      const std::string reason = stop_reason();
+      if (!reason.empty()) interrupt(reason, output_now, checkpoint_now);
+    }
   }
   loop_seconds_ = MPI_Wtime() - loop_start_;
   loop_io_seconds_ = timers_.seconds(stage_io_) - io_before_loop_;
@@ -185,6 +191,44 @@ void TimeLoop::run() {
   }
   if (plan_.analysis.at_end) plan_.analysis.at_end(monitor_.time_s(step_), summary_);
   write_summary("ok", 0, "done");
+}
+
+std::int64_t TimeLoop::stop_poll_interval() const {
+  // The ranks agree on stopping by a reduction: every step where a rank's step is long (about 10^6 cell
+  // updates or more), every power of two of steps below that, so that it costs little against the step
+  // and a stop comes within a fraction of a second.
+  const auto [nx, ny] = monitor_.lattice();
+  int ranks = 1;
+  MPI_Comm_size(monitor_.comm(), &ranks);
+  const double cells = static_cast<double>(nx) * static_cast<double>(ny) / ranks;
+  std::int64_t poll = 1;
+  while (poll < 1024 && static_cast<double>(2 * poll) * cells <= 1e6) poll *= 2;
+  return poll;
+}
+
+std::string TimeLoop::stop_reason() {
+  int flags[2] = {core::stop_signal(), 0};
+  if (settings_.wall_limit_s > 0.0 && MPI_Wtime() - program_start_ >= settings_.wall_limit_s) flags[1] = 1;
+  MPI_Allreduce(MPI_IN_PLACE, flags, 2, MPI_INT, MPI_MAX, monitor_.comm());
+  if (flags[0] != 0) return std::string("caught ") + core::signal_name(flags[0]);
+  if (flags[1] != 0)
+    return core::format("run.wall_limit (%.6g s of wall clock) reached", settings_.wall_limit_s);
+  return "";
+}
+
+void TimeLoop::interrupt(const std::string& reason, bool output_written, bool checkpoint_written) {
+  check_and_record(false);  // a failing state is reported as such (exit 3 or 1), not checkpointed
+  loop_seconds_ = MPI_Wtime() - loop_start_;
+  loop_io_seconds_ = timers_.seconds(stage_io_) - io_before_loop_;
+  if (!checkpoint_written) write_checkpoint();
+  if (!output_written) write_output();
+  progress(true);
+  const std::string message =
+      core::format("%s: stopped at step %lld (t = %.6g s) with %s; continue with --restart latest",
+                   reason.c_str(), static_cast<long long>(step_), monitor_.time_s(step_),
+                   io::checkpoint_path(settings_.output_dir, step_).c_str());
+  write_summary("interrupted", static_cast<int>(core::ExitCode::kInterrupted), message);
+  throw core::InterruptedError(message);
 }
 
 void TimeLoop::write_summary(const std::string& status, int exit_code, const std::string& message) {

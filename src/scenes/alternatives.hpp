@@ -53,6 +53,7 @@ void read_loop_settings(const core::Config& cfg, double dt, Settings& rs) {
   rs.output_interval = cfg.integer("output.interval");
   rs.write_final = cfg.boolean("output.final");
   rs.checkpoint_interval = cfg.integer("output.checkpoint_interval");
+  rs.wall_limit_s = cfg.real("run.wall_limit");
 }
 
 /// The real list `key`, which must have exactly n entries (else the input error names the key).

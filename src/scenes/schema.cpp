@@ -144,6 +144,10 @@ void add_run_keys(core::Schema& s) {
              "0.3", 0, 1.0, true));
   s.add(real("run.progress_interval", "s", "wall-clock seconds between progress lines (0: every check)",
              "10.0", 0, kInf));
+  s.add(real("run.wall_limit", "s",
+             "wall clock after which the run stops at the next step boundary as on SIGTERM: checkpoint, "
+             "fields, summary status interrupted, exit 5 (also --wall-limit); 0 = none",
+             "0", 0, kInf));
 
   // [output]
   KeySpec dir{"output.dir", KeyType::kString, "", "output directory (created if missing)", ""};

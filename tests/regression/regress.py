@@ -13,6 +13,7 @@ import math
 import os
 import re
 import shutil
+import signal
 import subprocess
 import sys
 import time
@@ -34,15 +35,21 @@ def expect(ok, what):
     print(("PASS " if ok else "FAIL ") + what, flush=True)
 
 
-def run(inputfile, name, ranks=2, sets=(), extra=(), expect_code=0):
-    """Runs the solver; returns (exit code, summary dict or None, output text, wall seconds)."""
-    out = os.path.join(ARGS.work, name)
-    shutil.rmtree(out, ignore_errors=True)
+def solver_command(inputfile, out, ranks, sets, extra):
     cmd = [ARGS.mpiexec, "--oversubscribe", "-np", str(ranks), os.path.join(ARGS.build, "bplbm-mpi"),
            inputfile, "--set", "output.dir=" + out, "--set", "run.progress_interval=1e9"]
     for s in sets:
         cmd += ["--set", s]
-    cmd += list(extra)
+    return cmd + list(extra)
+
+
+def run(inputfile, name, ranks=2, sets=(), extra=(), expect_code=0, fresh=True):
+    """Runs the solver (in a new output directory unless fresh=False); returns (exit code, summary dict or
+    None, output text, wall seconds)."""
+    out = os.path.join(ARGS.work, name)
+    if fresh:
+        shutil.rmtree(out, ignore_errors=True)
+    cmd = solver_command(inputfile, out, ranks, sets, extra)
     t0 = time.time()
     p = subprocess.run(cmd, capture_output=True, text=True, timeout=900)
     wall = time.time() - t0
@@ -191,6 +198,66 @@ def check_restart_bitwise():
     code, _, text, _ = run(cfg, "restart-other-physics", ranks=2, sets=["run.steps=400", "fluid.tau=0.7"],
                            extra=["--restart", checkpoint], expect_code=2)
     expect(code == 2 and "fluid.tau" in text, "a restart with other physics (fluid.tau) is refused with exit 2")
+
+
+def series_text(name):
+    with open(os.path.join(ARGS.work, name, "series.csv")) as f:
+        return f.read()
+
+
+def check_interrupt_resume():
+    """taylor-green.cfg, 10000 steps on 2 ranks: run.wall_limit (reached at the first poll) and SIGUSR1 to
+    mpirun each stop the run with exit 5, a checkpoint at the stop and summary.json status 'interrupted';
+    --restart latest (on 3 and 2 ranks) continues each to the end with fields bitwise equal and series.csv identical
+    to the straight run's; in a directory without checkpoints --restart latest starts afresh."""
+    cfg = inp("taylor-green.cfg")
+    steps = ["run.steps=10000"]
+    code, _, _, _ = run(cfg, "interrupt-straight", sets=steps)
+    expect(code == 0, "straight run exits 0")
+
+    def stopped(name, code, s, how):
+        expect(code == 5, f"{how}: exit 5 (got {code})")
+        ok = s is not None and s.get("status") == "interrupted" and s.get("exit_code") == 5
+        expect(ok, f"{how}: summary.json status 'interrupted', exit_code 5")
+        if s is None:
+            return
+        step = s["final_step"]
+        expect(0 < step < 10000, f"{how}: stopped before the end (step {step})")
+        expect(os.path.exists(os.path.join(ARGS.work, name, f"checkpoint-{step}.h5")),
+               f"{how}: checkpoint-{step}.h5 written")
+
+    def resumed(name, how, ranks):
+        code, s, text, _ = run(cfg, name, ranks=ranks, sets=steps, extra=["--restart", "latest"], fresh=False)
+        expect(code == 0 and s is not None and s["final_step"] == 10000 and "continuing from" in text,
+               f"{how}: --restart latest on {ranks} ranks continues to step 10000")
+        expect(bitwise_equal(final_fields("interrupt-straight"), final_fields(name)),
+               f"{how}: fields bitwise equal to the straight run")
+        expect(series_text(name) == series_text("interrupt-straight"),
+               f"{how}: series.csv identical to the straight run's")
+
+    code, s, _, _ = run(cfg, "interrupt-wall", sets=steps + ["run.wall_limit=1e-9"], expect_code=5)
+    stopped("interrupt-wall", code, s, "run.wall_limit")
+    resumed("interrupt-wall", "run.wall_limit", 3)
+
+    out = os.path.join(ARGS.work, "interrupt-signal")
+    shutil.rmtree(out, ignore_errors=True)
+    p = subprocess.Popen(solver_command(cfg, out, 2, steps, []), stdout=subprocess.DEVNULL,
+                         stderr=subprocess.DEVNULL)
+    series_path = os.path.join(out, "series.csv")
+    deadline = time.time() + 60
+    while time.time() < deadline and p.poll() is None:  # signal once the loop has written a few rows
+        if os.path.exists(series_path) and series_text("interrupt-signal").count("\n") >= 4:
+            break
+        time.sleep(0.01)
+    p.send_signal(signal.SIGUSR1)
+    code = p.wait(timeout=120)
+    s = json.load(open(os.path.join(out, "summary.json"))) if os.path.exists(os.path.join(out, "summary.json")) else None
+    stopped("interrupt-signal", code, s, "SIGUSR1 to mpirun")
+    resumed("interrupt-signal", "SIGUSR1 to mpirun", 2)
+
+    code, s, text, _ = run(cfg, "interrupt-fresh", sets=["run.steps=200"], extra=["--restart", "latest"])
+    expect(code == 0 and s["final_step"] == 200 and "no checkpoint" in text,
+           "--restart latest without a checkpoint starts afresh")
 
 
 def relative_difference(a, b):

@@ -13,6 +13,7 @@ enum class ExitCode : int {
   kInvalidInput = 2,
   kUnstable = 3,
   kIoFailure = 4,
+  kInterrupted = 5,
 };
 
 /// Base of all errors the program reports to the user. Thrown collectively: every rank throws the same
@@ -43,6 +44,13 @@ class IoError : public Error {
 class UnstableError : public Error {
  public:
   explicit UnstableError(const std::string& message) : Error(ExitCode::kUnstable, message) {}
+};
+
+/// A run stopped by a signal (SIGTERM, SIGINT, SIGUSR1) or by run.wall_limit after writing its checkpoint
+/// (exit 5).
+class InterruptedError : public Error {
+ public:
+  explicit InterruptedError(const std::string& message) : Error(ExitCode::kInterrupted, message) {}
 };
 
 }  // namespace bplbm::core

@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -105,6 +106,7 @@ class FluidMonitor : public Monitor {
   double max_lattice_velocity_;
   bool solid_field_;
   double initial_mass_ = 0.0, initial_deviation_ = 0.0;
+  std::optional<std::pair<double, double>> saved_reference_;  // from a checkpoint, until restarted()
   Measure last_;
   bool restarted_ = false;
   std::unique_ptr<io::XdmfSeries> xdmf_;

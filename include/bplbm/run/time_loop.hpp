@@ -29,6 +29,7 @@ struct LoopSettings {
   std::int64_t output_interval = 0;      // steps between outputs; 0 = none
   bool write_final = true;               // an output of the last step
   std::int64_t checkpoint_interval = 0;  // steps between OUTPUT_DIR/checkpoint-<step>.h5; 0 = none
+  double wall_limit_s = 0.0;             // stop with a checkpoint after this much wall clock; 0 = none
   std::string config_text;               // resolved configuration, stored in outputs and checkpoints
 };
 
@@ -56,7 +57,9 @@ class TimeLoop {
   /// or inconsistent state).
   void restart_from(const std::string& path, const io::CheckpointHeader& header);
   /// Collective. Runs to settings.end_step. Throws core::UnstableError (exit 3) or core::Error (exit 1,
-  /// an invariant broken) after writing the last state and summary.json.
+  /// an invariant broken) after writing the last state and summary.json; core::InterruptedError (exit 5)
+  /// after a checkpoint, the fields and summary.json when a stop signal was caught on any rank
+  /// (core::stop_signal) or settings.wall_limit_s has passed.
   void run();
   /// Collective. Writes summary.json with the run's figures and the given status (used on failure too).
   void write_summary(const std::string& status, int exit_code, const std::string& message);
@@ -68,6 +71,9 @@ class TimeLoop {
   void write_output(bool failed = false, bool unstable = false);
   void write_checkpoint();
   void check_and_record(bool check_step);
+  std::int64_t stop_poll_interval() const;
+  std::string stop_reason();  // collective; "" = go on
+  [[noreturn]] void interrupt(const std::string& reason, bool output_written, bool checkpoint_written);
   void progress(bool force);
   double compute_seconds() const { return loop_seconds_ - loop_io_seconds_; }
 
