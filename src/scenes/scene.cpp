@@ -358,9 +358,9 @@ void estimate_from_sides(FluidSceneInput& in) {
   }
 }
 
-/// Channel estimates for the Mach number: Poiseuille peak between walls, driven by force or pressure.
-/// With moving particles the pores set the speed: the free-jet (Bernoulli) speed of the largest pressure
-/// difference bounds it instead.
+/// Channel estimates for the Mach number: Poiseuille peak between walls, driven by force or pressure (the
+/// pressure-driven one at most the Bernoulli speed sqrt(2 dp / rho)). With moving particles the pores set the
+/// speed: the free-jet (Bernoulli) speed of the largest pressure difference bounds it instead.
 void estimate_channel_speed(FluidSceneInput& in) {
   const double rho0 = in.time.rho0, nu = in.time.nu;
   if (in.coupled) {
@@ -373,7 +373,10 @@ void estimate_channel_speed(FluidSceneInput& in) {
       for (double pr : in.sides.in[1].pressures()) dp = std::max(dp, std::abs(pl - pr));
     if (in.sides.specs[0].type == lbm::SideType::kPressure &&
         in.sides.specs[1].type == lbm::SideType::kPressure) {
-      in.expected_speed = std::max(in.expected_speed, dp / geo.lx * geo.ly * geo.ly / (8.0 * rho0 * nu));
+      // Bounded by the free-jet speed: no flow driven by a pressure difference exceeds it (a channel of
+      // water between obstacles would otherwise estimate Poiseuille speeds of km/s).
+      const double poiseuille = dp / geo.lx * geo.ly * geo.ly / (8.0 * rho0 * nu);
+      in.expected_speed = std::max(in.expected_speed, std::min(poiseuille, std::sqrt(2.0 * dp / rho0)));
     }
   }
 }
