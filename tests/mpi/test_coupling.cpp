@@ -185,7 +185,7 @@ TEST(Coupling, DenseFieldGivesWhatTheCellListGives) {
 }
 
 // The recursive-regularized operator with a Smagorinsky model and the bulk rate 1 (the water wellbore's),
-// at tau - 1/2 = 1e-5: the field path (generic blend after the collision) against the list path.
+// at tau - 1/2 = 1e-5: the field path (raw-moment blend) against the list path.
 TEST(Coupling, RrDenseFieldGivesWhatTheCellListGives) {
   // The field path blends rr's and the solid rule's raw moments (solid_field.hpp), the list path the
   // populations of rr's collision and of the rule: equal to round-off. With and without the subgrid model

@@ -337,7 +337,7 @@ template <class M>
 /// doubles (AVX2), a GCC vector of eight is two registers per value, and the edge's collisions, with about
 /// thirty values live, spill most of them to the stack; half as many values fit (docs/kernel-notes.md).
 #if defined(__AVX512F__)
-inline constexpr bool kHalvedEdges = true;
+inline constexpr bool kHalvedEdges = false;
 #else
 inline constexpr bool kHalvedEdges = true;
 #endif
