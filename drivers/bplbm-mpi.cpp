@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -151,7 +152,8 @@ std::string read_input(const std::string& path) {
   return text;
 }
 
-/// Rank 0 creates the output directory and checks that it can write there. Collective.
+/// Rank 0 creates the output directory, checks that it can write there and removes the temporaries
+/// (NAME.tmp) an interrupted run left behind. Collective.
 void prepare_output_dir(const core::Config& cfg) {
   const std::string dir = cfg.string("output.dir");
   int ok = 1;
@@ -173,6 +175,13 @@ void prepare_output_dir(const core::Config& cfg) {
         std::filesystem::remove(probe, ec);
       }
     }
+    for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) {
+      const std::string name = entry.path().filename().string();
+      if (!entry.is_regular_file(ec) || name.size() < 5 || name.compare(name.size() - 4, 4, ".tmp") != 0)
+        continue;
+      if (std::filesystem::remove(entry.path(), ec))
+        core::print_root("removed " + entry.path().string() + " (left by an interrupted write)");
+    }
   }
   MPI_Bcast(&ok, 1, MPI_INT, 0, MPI_COMM_WORLD);
   if (!ok) {
@@ -185,11 +194,27 @@ void prepare_output_dir(const core::Config& cfg) {
   }
 }
 
-/// The newest checkpoint-<step>.h5 in `dir` whose header reads and whose configuration the input may
-/// continue, or "" when there is none. Rank 0 lists the directory; the headers are read collectively, so a
-/// checkpoint is skipped (and said so) on every rank alike. Collective.
-std::string latest_checkpoint(const core::Config& cfg, const std::string& dir) {
-  std::string listing;  // "step path\n" per checkpoint, newest first
+/// The checkpoint a run continues from, with its header.
+struct Restart {
+  std::string path;
+  io::CheckpointHeader header;
+};
+
+/// Opens checkpoint `path`, reads its header, checks that the input may continue it and verifies every
+/// dataset against its digest. Collective; throws core::IoError (not a whole checkpoint of this format) or
+/// core::InputError (other physics) on every rank alike.
+Restart open_restart(const core::Config& cfg, const std::string& path) {
+  Restart r{path, io::read_checkpoint_header(MPI_COMM_WORLD, path)};
+  scenes::check_restart_compatible(cfg, r.header.config_text, path);
+  io::verify_checkpoint(MPI_COMM_WORLD, path);
+  return r;
+}
+
+/// The newest checkpoint-<step>.h5 in `dir` that is whole and whose configuration the input may continue, or
+/// none. Rank 0 lists the directory; the checkpoints are opened collectively, so one is skipped (and said
+/// so) on every rank alike. Collective.
+std::optional<Restart> latest_checkpoint(const core::Config& cfg, const std::string& dir) {
+  std::string listing;  // one path per line, newest first
   if (core::is_root()) {
     std::vector<std::pair<long long, std::string>> found;
     std::error_code ec;
@@ -213,14 +238,25 @@ std::string latest_checkpoint(const core::Config& cfg, const std::string& dir) {
   std::istringstream lines(listing);
   for (std::string path; std::getline(lines, path);) {
     try {
-      const io::CheckpointHeader header = io::read_checkpoint_header(MPI_COMM_WORLD, path);
-      scenes::check_restart_compatible(cfg, header.config_text, path);
-      return path;
+      return open_restart(cfg, path);
     } catch (const core::Error& e) {
       core::warn_root("--restart latest: skipping " + path + ": " + e.what());
     }
   }
-  return "";
+  return std::nullopt;
+}
+
+/// The checkpoint named by --restart (a path, or "latest": the newest in output.dir), opened and checked
+/// before any preparation or output, or none. Collective.
+std::optional<Restart> find_restart(const core::Config& cfg, const std::string& restart) {
+  if (restart.empty()) return std::nullopt;
+  if (restart != "latest") return open_restart(cfg, restart);
+  const std::string dir = cfg.string("output.dir");
+  std::optional<Restart> found = latest_checkpoint(cfg, dir);
+  core::print_root(found ? "--restart latest: continuing from " + found->path
+                         : "--restart latest: no checkpoint in " + dir +
+                               " to continue from; starting at step 0");
+  return found;
 }
 
 /// Rank 0: the start-up print-out (header, resolved configuration, derived quantities, warnings).
@@ -234,7 +270,7 @@ void print_startup(const std::string& header, const std::string& input, const st
   for (const std::string& w : warnings) core::warn_root(w);
 }
 
-int run_program(const CommandLine& cl) {
+int run_program(const CommandLine& cl, double program_start) {
   if (!cl.error.empty()) throw core::InputError(cl.error + "\n" + kUsage);
   if (cl.help) {
     core::print_root(kUsage);
@@ -246,27 +282,18 @@ int run_program(const CommandLine& cl) {
   }
   const std::string text = read_input(cl.input);
   const core::Config cfg = core::Config::parse(text, cl.input, scenes::input_schema(), cl.overrides);
+  const std::optional<Restart> restart = find_restart(cfg, cl.restart);
   scenes::Scene scene = scenes::build_scene(cfg, MPI_COMM_WORLD);
   int ranks = 1;
   MPI_Comm_size(MPI_COMM_WORLD, &ranks);
   print_startup(core::format("bplbm-mpi %s on %d rank(s), %s", "0.1.0", ranks, scene.title.c_str()), cl.input,
                 scene.settings.config_text, scene.derived, scene.warnings);
   prepare_output_dir(cfg);
+  scene.settings.program_start = program_start;
   run::TimeLoop loop(*scene.monitor, scene.settings, std::move(scene.plan));
   loop.print_stages();
   try {
-    std::string restart = cl.restart;
-    if (restart == "latest") {
-      restart = latest_checkpoint(cfg, cfg.string("output.dir"));
-      core::print_root(restart.empty() ? "--restart latest: no checkpoint in " + cfg.string("output.dir") +
-                                             " to continue from; starting at step 0"
-                                       : "--restart latest: continuing from " + restart);
-    }
-    if (!restart.empty()) {
-      const io::CheckpointHeader header = io::read_checkpoint_header(MPI_COMM_WORLD, restart);
-      scenes::check_restart_compatible(cfg, header.config_text, restart);
-      loop.restart_from(restart, header);
-    }
+    if (restart) loop.restart_from(restart->path, restart->header);
     loop.run();
   } catch (const core::Error& e) {
     if (!loop.summary_written())
@@ -288,10 +315,11 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "error: PETSc initialisation failed\n");
     return 1;
   }
+  const double program_start = MPI_Wtime();
   core::install_stop_handlers();  // after PETSc's own handlers, which they replace for these signals
   int code = 0;
   try {
-    code = run_program(cl);
+    code = run_program(cl, program_start);
   } catch (const core::Error& e) {
     // Errors of type core::Error are raised on every rank alike (collective), so all ranks leave together.
     if (core::is_root())

@@ -6,6 +6,7 @@ add_library(bplbm_io STATIC
   summary.cpp
   series.cpp
   particle_file.cpp
-  array_group.cpp)
+  array_group.cpp
+  digest.cpp)
 target_include_directories(bplbm_io PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_link_libraries(bplbm_io PUBLIC bplbm_core PkgConfig::HDF5MPI MPI::MPI_CXX)

@@ -223,11 +223,9 @@ void FluidMonitor::read_restart(const std::string& path, const io::CheckpointHea
   std::array<io::LocalFieldMut, 9> fields;
   for (int k = 0; k < 9; ++k) fields[k] = io::LocalFieldMut{p[k] + g.index(0, 0), g.stride};
   io::read_checkpoint_populations(fluid_.decomposition().comm(), path, io_box(fluid_), fields);
-  if (io::has_array_group(path, "fluid_monitor")) {  // older checkpoints measure the drift from the restart
-    const io::ArrayGroup reference = io::read_array_group(path, "fluid_monitor");
-    saved_reference_ = std::make_pair(reference.real_scalar("initial_mass"),
-                                      reference.real_scalar("initial_mass_deviation"));
-  }
+  const io::ArrayGroup reference = io::read_array_group(path, "fluid_monitor");
+  saved_reference_ =
+      std::make_pair(reference.real_scalar("initial_mass"), reference.real_scalar("initial_mass_deviation"));
   restarted_ = true;
 }
 

@@ -10,7 +10,7 @@ namespace bplbm::run {
 
 TimeLoop::TimeLoop(Monitor& monitor, LoopSettings settings, Plan plan)
     : monitor_(monitor), settings_(std::move(settings)), plan_(std::move(plan)) {
-  program_start_ = MPI_Wtime();
+  program_start_ = settings_.program_start.value_or(MPI_Wtime());
   for (const Stage& s : plan_.step) step_ids_.push_back(timers_.stage(s.name));
   stage_check_ = timers_.stage("check");
   stage_io_ = timers_.stage("io");

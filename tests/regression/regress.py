@@ -200,6 +200,55 @@ def check_restart_bitwise():
     expect(code == 2 and "fluid.tau" in text, "a restart with other physics (fluid.tau) is refused with exit 2")
 
 
+def damaged_copy(source, target, how):
+    """Copies a checkpoint (unless target is source), then truncates the copy to half or flips one bit inside
+    dataset f3's data."""
+    if target != source:
+        shutil.copy(source, target)
+    if how == "truncated":
+        os.truncate(target, os.path.getsize(target) // 2)
+        return
+    with h5py.File(target, "r") as f:
+        offset = f["f3"].id.get_offset() + 8 * 37 + 3
+    with open(target, "r+b") as f:
+        f.seek(offset)
+        byte = f.read(1)[0]
+        f.seek(offset)
+        f.write(bytes([byte ^ 0x10]))
+
+
+def check_damaged_checkpoint():
+    """A checkpoint truncated to half and one with a bit flipped in a population dataset: --restart refuses
+    each with exit 4 naming the file (and the dataset) in under 5 s, before the scene is built (no start-up
+    print-out); --restart latest skips a damaged newest checkpoint for the older whole one and reaches the
+    straight run's fields bitwise; a leftover temporary is removed at start."""
+    cfg = inp("taylor-green.cfg")
+    code, _, _, _ = run(cfg, "damaged-straight", sets=["run.steps=400"])
+    expect(code == 0, "straight run exits 0")
+    code, _, _, _ = run(cfg, "damaged-first", sets=["run.steps=300", "output.checkpoint_interval=100"])
+    expect(code == 0, "run with checkpoints at 100, 200, 300 exits 0")
+    first = os.path.join(ARGS.work, "damaged-first")
+    for how, needle in (("truncated", "truncated"), ("flipped", "dataset 'f3' does not match its digest")):
+        bad = os.path.join(ARGS.work, f"damaged-{how}.h5")
+        damaged_copy(os.path.join(first, "checkpoint-300.h5"), bad, how)
+        code, _, text, wall = run(cfg, f"damaged-{how}", sets=["run.steps=400"], extra=["--restart", bad],
+                                  expect_code=4)
+        expect(code == 4 and bad in text and needle in text and wall < 5 and "# resolved configuration" not in text,
+               f"{how} checkpoint: exit {code} (want 4), names the file and '{needle}': {needle in text}, "
+               f"{wall:.1f} s (< 5), refused before the scene is built")
+    newest = os.path.join(first, "checkpoint-300.h5")
+    damaged_copy(newest, newest, "flipped")
+    leftover = os.path.join(first, "checkpoint-400.h5.tmp")
+    with open(leftover, "wb") as f:
+        f.write(b"left by a killed run")
+    code, s, text, _ = run(cfg, "damaged-first", sets=["run.steps=400"], extra=["--restart", "latest"], fresh=False)
+    expect(code == 0 and "skipping" in text and "checkpoint-200.h5" in text and s["steps"] == 200,
+           "--restart latest skips the damaged checkpoint-300.h5 and continues from checkpoint-200.h5")
+    expect(bitwise_equal(final_fields("damaged-straight"), final_fields("damaged-first")),
+           "fields bitwise equal to the straight run's")
+    expect(not os.path.exists(leftover), "the leftover checkpoint-400.h5.tmp is removed at start")
+
+
 def series_text(name):
     with open(os.path.join(ARGS.work, name, "series.csv")) as f:
         return f.read()

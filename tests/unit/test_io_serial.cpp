@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -17,6 +18,7 @@
 #include "../text_files.hpp"
 #include "bplbm/core/error.hpp"
 #include "bplbm/io/array_group.hpp"
+#include "bplbm/io/digest.hpp"
 #include "bplbm/io/hdf5.hpp"
 #include "bplbm/io/particle_file.hpp"
 #include "bplbm/io/series.hpp"
@@ -418,6 +420,72 @@ TEST(ArrayGroup, RoundTripOnOneRank) {
   EXPECT_THROW(read_array_group(scratch("none.h5"), "dem"), IoError);
   EXPECT_THROW(write_array_group(scratch("none.h5"), "dem", g), IoError);
   EXPECT_THROW(create_attribute_file(scratch("no/dir/a.h5"), {}, root), IoError);
+}
+
+TEST(Digest, IndependentOfTheSplitAndOfTheOrder) {
+  std::vector<double> v(1000);
+  for (std::size_t k = 0; k < v.size(); ++k) v[k] = std::sin(0.37 * static_cast<double>(k)) * 1e3;
+  const std::uint64_t whole = digest_add(0, v.data(), v.size(), 0);
+  // Three "ranks" of unequal size, added in reverse order.
+  std::uint64_t split = digest_add(0, v.data() + 700, 300, 700);
+  split = digest_add(split, v.data() + 1, 699, 1);
+  split = digest_add(split, v.data(), 1, 0);
+  EXPECT_EQ(split, whole);
+  // Every single-bit flip of every element changes it (the term is a bijection of the bits).
+  for (std::size_t k = 0; k < v.size(); k += 97)
+    for (int bit = 0; bit < 64; ++bit) {
+      std::vector<double> w = v;
+      std::uint64_t bits = 0;
+      std::memcpy(&bits, &w[k], sizeof bits);
+      bits ^= std::uint64_t{1} << bit;
+      std::memcpy(&w[k], &bits, sizeof bits);
+      ASSERT_NE(digest_add(0, w.data(), w.size(), 0), whole) << "element " << k << ", bit " << bit;
+    }
+  // Swapping two different values changes it (the index enters every term).
+  std::vector<double> swapped = v;
+  std::swap(swapped[3], swapped[500]);
+  EXPECT_NE(digest_add(0, swapped.data(), swapped.size(), 0), whole);
+  EXPECT_EQ(digest_from_attribute(digest_to_attribute(whole)), whole);
+}
+
+TEST(ArrayGroup, DigestsAreCheckedOnRead) {
+  const Scratch scratch;
+  const std::string path = scratch("digest.h5");
+  create_attribute_file(path, {}, ArrayGroup{});
+  ArrayGroup g;
+  g.reals = {{"x", {1.0, 2.0, 3.0}}};
+  g.int_scalars = {{"step", 4}};
+  write_array_group(path, "dem", g);
+  EXPECT_EQ(read_array_group(path, "dem", true).reals, g.reals);
+  EXPECT_EQ(read_array_group(path, "dem", true).int_scalars, g.int_scalars);  // the digest is not a scalar
+  {  // change one value behind the writer's back
+    const hdf5::Handle file = hdf5::open_file(path, H5F_ACC_RDWR, H5P_DEFAULT, "open");
+    const hdf5::Handle set =
+        hdf5::make(H5Dopen2(file.get(), "dem/x", H5P_DEFAULT), hdf5::Kind::kDataset, path, "open x");
+    const double changed[3] = {1.0, 2.0, 3.0000000000000004};
+    hdf5::check(H5Dwrite(set.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, changed), path,
+                "write");
+  }
+  try {
+    read_array_group(path, "dem");
+    ADD_FAILURE() << "a changed dataset was read";
+  } catch (const IoError& e) {
+    EXPECT_EQ(std::string(e.what()), "HDF5 file '" + path +
+                                         "', group 'dem': dataset 'x' does not match its digest (the file is "
+                                         "damaged)");
+  }
+  // A group without digests (written before them) reads unless they are required.
+  {
+    const hdf5::Handle file = hdf5::open_file(path, H5F_ACC_RDWR, H5P_DEFAULT, "open");
+    const hdf5::Handle group =
+        hdf5::make(H5Gcreate2(file.get(), "old", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), hdf5::Kind::kGroup,
+                   path, "create old");
+    const double y[2] = {5.0, 6.0};
+    hdf5::write_dataset(group.get(), "y", H5T_NATIVE_DOUBLE, 2, 0, y, path);
+  }
+  EXPECT_EQ(read_array_group(path, "old").real("y")[1], 6.0);
+  EXPECT_THROW(read_array_group(path, "old", true), IoError);
+  EXPECT_EQ(array_group_names(path), (std::vector<std::string>{"dem", "old"}));
 }
 
 TEST(ParticleFile, DatasetsShapesAndUnits) {

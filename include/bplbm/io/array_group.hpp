@@ -25,7 +25,8 @@ struct ArrayGroup {
 };
 
 /// Adds group `name` (e.g. "dem") holding `group` to the existing HDF5 file `path`, which no other
-/// process may have open. Throws core::IoError naming the path and operation.
+/// process may have open. Every dataset carries its digest (io/digest.hpp) as attribute bplbm_digest, and
+/// the group the digest of its scalars. Throws core::IoError naming the path and operation.
 void write_array_group(const std::string& path, const std::string& name, const ArrayGroup& group);
 
 /// Creates (truncating) the HDF5 file `path` with root attributes: the strings and the integers and reals
@@ -37,7 +38,12 @@ void create_attribute_file(const std::string& path, const std::map<std::string, 
 bool has_array_group(const std::string& path, const std::string& name);
 
 /// Reads group `name` of `path` (every dataset and attribute in it). Many processes may read one file at
-/// once. Throws core::IoError if the file or group cannot be read.
-ArrayGroup read_array_group(const std::string& path, const std::string& name);
+/// once. Throws core::IoError if the file or group cannot be read, or (naming the dataset) if data does not
+/// match its digest; without one (files written before digests) the data is taken as it is, unless
+/// `require_digests`.
+ArrayGroup read_array_group(const std::string& path, const std::string& name, bool require_digests = false);
+
+/// The names of the groups at the root of the HDF5 file `path`. Throws core::IoError.
+std::vector<std::string> array_group_names(const std::string& path);
 
 }  // namespace bplbm::io

@@ -8,6 +8,7 @@
 #include <mpi.h>
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -30,7 +31,10 @@ struct LoopSettings {
   bool write_final = true;               // an output of the last step
   std::int64_t checkpoint_interval = 0;  // steps between OUTPUT_DIR/checkpoint-<step>.h5; 0 = none
   double wall_limit_s = 0.0;             // stop with a checkpoint after this much wall clock; 0 = none
-  std::string config_text;               // resolved configuration, stored in outputs and checkpoints
+  /// MPI_Wtime() when the program started (the driver sets it), from which run.wall_limit and
+  /// summary.json's wall_s count; none: the time loop's construction.
+  std::optional<double> program_start;
+  std::string config_text;  // resolved configuration, stored in outputs and checkpoints
 };
 
 /// Everything a scene puts into its run besides the monitor: the step's stages (from run::time_step), the
