@@ -1,5 +1,5 @@
 // bplbm-mpi: mpirun -np N bplbm-mpi FILE.cfg [--set section.key=value ...] [--restart CHECKPOINT.h5 | latest]
-// [--wall-limit SECONDS] [PETSc options]
+// [--overwrite] [--wall-limit SECONDS] [PETSc options]
 //
 // Thin driver: parse the command line and the input, build the scene, run its time loop.
 #include <mpi.h>
@@ -13,13 +13,16 @@
 #include <optional>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
+#include "bplbm/core/build_info.hpp"
 #include "bplbm/core/config.hpp"
 #include "bplbm/core/error.hpp"
 #include "bplbm/core/log.hpp"
 #include "bplbm/core/stop_request.hpp"
 #include "bplbm/io/checkpoint.hpp"
+#include "bplbm/run/output_dir.hpp"
 #include "bplbm/run/time_loop.hpp"
 #include "bplbm/scenes/scene.hpp"
 #include "bplbm/scenes/schema.hpp"
@@ -31,11 +34,12 @@ using namespace bplbm;
 const char* kUsage =
     "usage: mpirun -np N bplbm-mpi FILE.cfg [--set section.key=value ...] [--restart CHECKPOINT.h5 | "
     "latest]\n"
-    "                                      [--resume] [--wall-limit SECONDS] [PETSc options]\n"
-    "       bplbm-mpi --help | --help-keys\n"
+    "                                      [--resume] [--overwrite] [--wall-limit SECONDS] [PETSc options]\n"
+    "       bplbm-mpi --help | --help-keys | --version\n"
     "--restart latest (or --resume) continues from the newest checkpoint in output.dir that matches the\n"
     "input, or starts afresh there if it holds none. --wall-limit sets run.wall_limit. SIGTERM, SIGINT and\n"
-    "SIGUSR1 stop the run at the next step with a checkpoint (exit 5).\n"
+    "SIGUSR1 stop the run at the next step with a checkpoint (exit 5). --overwrite sets output.overwrite (a\n"
+    "run from step 0 replaces another run's results in output.dir instead of being refused).\n"
     "PETSc options (one leading '-') come after FILE.cfg; each takes the next argument as its value unless\n"
     "that argument starts with '-'.\n"
     "Input keys are documented in inputs/README.md (bplbm-mpi --help-keys prints the table).\n";
@@ -44,7 +48,7 @@ struct CommandLine {
   std::string input;
   std::vector<core::Override> overrides;
   std::string restart;
-  bool help = false, help_keys = false;
+  bool help = false, help_keys = false, version = false;
   std::string error;              // first problem found
   std::vector<char*> petsc_args;  // argv[0] and the PETSc options
 };
@@ -65,6 +69,8 @@ CommandLine parse_command_line(int argc, char** argv) {
       cl.help = true;
     } else if (arg == "--help-keys") {
       cl.help_keys = true;
+    } else if (arg == "--version") {
+      cl.version = true;
     } else if (arg == "--set") {
       const int index = a;
       const std::string v = value_of("--set");
@@ -85,6 +91,8 @@ CommandLine parse_command_line(int argc, char** argv) {
       cl.restart = value_of("--restart");
     } else if (arg == "--resume") {
       cl.restart = "latest";
+    } else if (arg == "--overwrite") {
+      cl.overrides.push_back(core::Override{"output.overwrite", "true", a});
     } else if (arg == "--wall-limit") {
       const int index = a;
       const std::string v = value_of("--wall-limit");
@@ -112,7 +120,8 @@ CommandLine parse_command_line(int argc, char** argv) {
       cl.error = "more than one input file given ('" + cl.input + "' and '" + arg + "')";
     }
   }
-  if (cl.error.empty() && cl.input.empty() && !cl.help && !cl.help_keys) cl.error = "no input file given";
+  if (cl.error.empty() && cl.input.empty() && !cl.help && !cl.help_keys && !cl.version)
+    cl.error = "no input file given";
   return cl;
 }
 
@@ -152,48 +161,6 @@ std::string read_input(const std::string& path) {
   return text;
 }
 
-/// Rank 0 creates the output directory, checks that it can write there and removes the temporaries
-/// (NAME.tmp) an interrupted run left behind. Collective.
-void prepare_output_dir(const core::Config& cfg) {
-  const std::string dir = cfg.string("output.dir");
-  int ok = 1;
-  std::string why;
-  if (core::is_root()) {
-    std::error_code ec;
-    std::filesystem::create_directories(dir, ec);
-    if (ec) {
-      ok = 0;
-      why = ec.message();
-    } else {
-      const std::string probe = dir + "/.bplbm-write-test";
-      std::FILE* f = std::fopen(probe.c_str(), "w");
-      if (f == nullptr) {
-        ok = 0;
-        why = "not writable";
-      } else {
-        std::fclose(f);
-        std::filesystem::remove(probe, ec);
-      }
-    }
-    for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) {
-      const std::string name = entry.path().filename().string();
-      if (!entry.is_regular_file(ec) || name.size() < 5 || name.compare(name.size() - 4, 4, ".tmp") != 0)
-        continue;
-      if (std::filesystem::remove(entry.path(), ec))
-        core::print_root("removed " + entry.path().string() + " (left by an interrupted write)");
-    }
-  }
-  MPI_Bcast(&ok, 1, MPI_INT, 0, MPI_COMM_WORLD);
-  if (!ok) {
-    int n = static_cast<int>(why.size());
-    MPI_Bcast(&n, 1, MPI_INT, 0, MPI_COMM_WORLD);
-    why.resize(static_cast<std::size_t>(n));
-    MPI_Bcast(why.data(), n, MPI_CHAR, 0, MPI_COMM_WORLD);
-    throw core::IoError(cfg.where("output.dir") + ": key 'output.dir': cannot create or write '" + dir +
-                        "': " + why);
-  }
-}
-
 /// The checkpoint a run continues from, with its header.
 struct Restart {
   std::string path;
@@ -207,6 +174,10 @@ Restart open_restart(const core::Config& cfg, const std::string& path) {
   Restart r{path, io::read_checkpoint_header(MPI_COMM_WORLD, path)};
   scenes::check_restart_compatible(cfg, r.header.config_text, path);
   io::verify_checkpoint(MPI_COMM_WORLD, path);
+  if (r.header.provenance != io::provenance())
+    core::print_root("note: " + path + " was written by another build (" +
+                     (r.header.provenance.empty() ? "unrecorded" : r.header.provenance) +
+                     "); this build: " + io::provenance());
   return r;
 }
 
@@ -219,14 +190,8 @@ std::optional<Restart> latest_checkpoint(const core::Config& cfg, const std::str
     std::vector<std::pair<long long, std::string>> found;
     std::error_code ec;
     for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) {
-      const std::string name = entry.path().filename().string();
-      const std::string head = "checkpoint-", tail = ".h5";
-      if (name.size() <= head.size() + tail.size() || name.rfind(head, 0) != 0 ||
-          name.compare(name.size() - tail.size(), tail.size(), tail) != 0)
-        continue;
-      const std::string digits = name.substr(head.size(), name.size() - head.size() - tail.size());
-      if (digits.find_first_not_of("0123456789") != std::string::npos) continue;
-      found.emplace_back(std::stoll(digits), entry.path().string());
+      if (const auto step = io::checkpoint_step_of(entry.path().filename().string()))
+        found.emplace_back(*step, entry.path().string());
     }
     std::sort(found.begin(), found.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
     for (const auto& [step, path] : found) listing += path + "\n";
@@ -270,8 +235,34 @@ void print_startup(const std::string& header, const std::string& input, const st
   for (const std::string& w : warnings) core::warn_root(w);
 }
 
+/// The first part of a library's version text (up to its first comma).
+std::string first_part(const char* text) {
+  const std::string s(text);
+  return s.substr(0, s.find(','));
+}
+
+/// This build and the MPI, PETSc and HDF5 libraries it runs on.
+core::Provenance provenance() {
+  char mpi[MPI_MAX_LIBRARY_VERSION_STRING] = {};
+  int length = 0;
+  MPI_Get_library_version(mpi, &length);
+  char petsc[256] = {};
+  PetscGetVersion(petsc, sizeof petsc);
+  return core::make_provenance({{"mpi_library", first_part(mpi)},
+                                {"petsc_version", first_part(petsc)},
+                                {"hdf5_version", io::hdf5_library_version()}});
+}
+
 int run_program(const CommandLine& cl, double program_start) {
   if (!cl.error.empty()) throw core::InputError(cl.error + "\n" + kUsage);
+  const core::Provenance build = provenance();
+  io::set_provenance(build.line());
+  if (cl.version) {
+    core::print_root("bplbm-mpi " + core::build_info().version);
+    for (const auto& [key, value] : build.entries)
+      core::print_root(core::format("  %-14s %s", key.c_str(), value.c_str()));
+    return 0;
+  }
   if (cl.help) {
     core::print_root(kUsage);
     return 0;
@@ -281,24 +272,43 @@ int run_program(const CommandLine& cl, double program_start) {
     return 0;
   }
   const std::string text = read_input(cl.input);
-  const core::Config cfg = core::Config::parse(text, cl.input, scenes::input_schema(), cl.overrides);
-  const std::optional<Restart> restart = find_restart(cfg, cl.restart);
-  scenes::Scene scene = scenes::build_scene(cfg, MPI_COMM_WORLD);
-  int ranks = 1;
-  MPI_Comm_size(MPI_COMM_WORLD, &ranks);
-  print_startup(core::format("bplbm-mpi %s on %d rank(s), %s", "0.1.0", ranks, scene.title.c_str()), cl.input,
-                scene.settings.config_text, scene.derived, scene.warnings);
-  prepare_output_dir(cfg);
-  scene.settings.program_start = program_start;
-  run::TimeLoop loop(*scene.monitor, scene.settings, std::move(scene.plan));
-  loop.print_stages();
+  // Until the loop writes its own, a failure leaves summary.json saying so (where the directory is known),
+  // so that no earlier run's summary stays.
+  std::string dir = core::Config::peek_string(text, cl.overrides, "output.dir").value_or("");
+  std::optional<run::OutputDir> out;
+  std::optional<scenes::Scene> scene;
+  std::optional<run::TimeLoop> loop;  // refers to the scene's monitor
   try {
-    if (restart) loop.restart_from(restart->path, restart->header);
-    loop.run();
+    const core::Config cfg = core::Config::parse(text, cl.input, scenes::input_schema(), cl.overrides);
+    dir = cfg.string("output.dir");
+    const bool overwrite = cfg.boolean("output.overwrite");
+    // A directory that is busy or holds another run's results is refused without touching it.
+    const std::string claimed = std::exchange(dir, "");
+    out.emplace(run::OutputDir::claim(MPI_COMM_WORLD, claimed, cfg.where("output.dir")));
+    // The restart's checkpoint is found, opened and verified before any preparation or output.
+    const std::optional<Restart> restart = find_restart(cfg, cl.restart);
+    if (!restart) out->start_fresh(overwrite);
+    dir = claimed;
+    scene.emplace(scenes::build_scene(cfg, MPI_COMM_WORLD));
+    int ranks = 1;
+    MPI_Comm_size(MPI_COMM_WORLD, &ranks);
+    print_startup(
+        core::format("bplbm-mpi %s (%s) on %d rank(s), %s", core::build_info().version.c_str(),
+                     core::build_info().git_commit.substr(0, 12).c_str(), ranks, scene->title.c_str()),
+        cl.input, scene->settings.config_text, scene->derived, scene->warnings);
+    scene->settings.program_start = program_start;
+    scene->settings.provenance = build;
+    loop.emplace(*scene->monitor, scene->settings, std::move(scene->plan));
+    loop->print_stages();
+    if (restart) loop->restart_from(restart->path, restart->header);
+    loop->run();
   } catch (const core::Error& e) {
-    if (!loop.summary_written())
-      loop.write_summary(e.code() == core::ExitCode::kIoFailure ? "io_error" : "error",
-                         static_cast<int>(e.code()), e.what());
+    if (loop && !loop->summary_written()) {
+      loop->write_summary(e.code() == core::ExitCode::kIoFailure ? "io_error" : "error",
+                          static_cast<int>(e.code()), e.what());
+    } else if (!loop) {
+      run::write_failure_summary(dir, out && out->locked(), static_cast<int>(e.code()), e.what(), build);
+    }
     throw;
   }
   return 0;

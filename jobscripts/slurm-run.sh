@@ -44,7 +44,12 @@ for kv in ${SET:-}; do sets+=(--set "$kv"); done
 
 # shellcheck disable=SC2086  # SRUN_ARGS is a list of words
 set +e
-srun ${SRUN_ARGS:---cpu-bind=cores} build/bplbm-mpi "$INPUT" ${sets[@]+"${sets[@]}"} --restart latest
+# A job requeued before its first checkpoint (a node failure) starts its own run afresh over the results
+# it had written; otherwise --restart latest continues from the newest checkpoint.
+again=()
+if [[ "${SLURM_RESTART_COUNT:-0}" -gt 0 ]]; then again=(--overwrite); fi
+srun ${SRUN_ARGS:---cpu-bind=cores} build/bplbm-mpi "$INPUT" ${sets[@]+"${sets[@]}"} --restart latest \
+  ${again[@]+"${again[@]}"}
 code=$?
 set -e
 if [[ $code -eq 5 && "${REQUEUE:-1}" == 1 ]]; then

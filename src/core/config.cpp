@@ -722,6 +722,25 @@ class FileWalker {
 
 }  // namespace
 
+std::optional<std::string> Config::peek_string(std::string_view text, const std::vector<Override>& overrides,
+                                               std::string_view key) {
+  for (auto o = overrides.rbegin(); o != overrides.rend(); ++o) {
+    if (o->key != key) continue;
+    std::string_view v = o->value;
+    if (v.size() >= 2 && (v.front() == '"' || v.front() == '\'') && v.back() == v.front())
+      v = v.substr(1, v.size() - 2);
+    return std::string(v);
+  }
+  long line = 0;
+  if (binary_problem(text, line)) return std::nullopt;
+  try {
+    const toml::table root = toml::parse(text, std::string_view("input"));
+    if (const auto value = root.at_path(key).value<std::string>()) return *value;
+  } catch (const toml::parse_error&) {
+  }
+  return std::nullopt;
+}
+
 Config Config::parse(std::string_view text, const std::string& filename, const Schema& schema,
                      const std::vector<Override>& overrides) {
   Config cfg;

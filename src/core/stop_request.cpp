@@ -41,6 +41,4 @@ const char* signal_name(int signal) {
   }
 }
 
-void request_stop(int signal) { g_signal = signal; }
-
 }  // namespace bplbm::core

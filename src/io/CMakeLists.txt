@@ -7,6 +7,7 @@ add_library(bplbm_io STATIC
   series.cpp
   particle_file.cpp
   array_group.cpp
-  digest.cpp)
+  digest.cpp
+  root_write.cpp)
 target_include_directories(bplbm_io PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_link_libraries(bplbm_io PUBLIC bplbm_core PkgConfig::HDF5MPI MPI::MPI_CXX)

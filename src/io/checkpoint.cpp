@@ -10,6 +10,7 @@
 
 #include "bplbm/core/error.hpp"
 #include "bplbm/io/digest.hpp"
+#include "bplbm/io/root_write.hpp"
 
 namespace bplbm::io {
 namespace {
@@ -89,6 +90,7 @@ void write_checkpoint(MPI_Comm comm, const std::string& path, const Box& box, co
     share_root_outcome(comm, std::move(message));
   };
   on_root([&] {
+    fault_point("checkpoint", path);
     for (const auto& [name, group] : groups) write_array_group(tmp, name, group);
   });
   verify_checkpoint(comm, tmp);
@@ -102,13 +104,14 @@ std::string checkpoint_path(const std::string& dir, std::int64_t step) {
   return dir + "/checkpoint-" + std::to_string(step) + ".h5";
 }
 
-void share_root_outcome(MPI_Comm comm, std::string message) {
-  int length = static_cast<int>(message.size());
-  MPI_Bcast(&length, 1, MPI_INT, 0, comm);
-  if (length == 0) return;
-  message.resize(static_cast<std::size_t>(length));
-  MPI_Bcast(message.data(), length, MPI_CHAR, 0, comm);
-  throw core::IoError(message);
+std::optional<std::int64_t> checkpoint_step_of(const std::string& name) {
+  const std::string head = "checkpoint-", tail = ".h5";
+  if (name.size() <= head.size() + tail.size() || name.rfind(head, 0) != 0 ||
+      name.compare(name.size() - tail.size(), tail.size(), tail) != 0)
+    return std::nullopt;
+  const std::string digits = name.substr(head.size(), name.size() - head.size() - tail.size());
+  if (digits.size() > 18 || digits.find_first_not_of("0123456789") != std::string::npos) return std::nullopt;
+  return std::stoll(digits);
 }
 
 void write_replicated_checkpoint(const std::string& path, const CheckpointHeader& header,
@@ -119,6 +122,7 @@ void write_replicated_checkpoint(const std::string& path, const CheckpointHeader
       {"format_version", kCheckpointFormatVersion}, {"step", header.step}, {"nx", 0}, {"ny", 0}};
   root.real_scalars = {{"time_s", header.time_s}};
   try {
+    fault_point("checkpoint", path);
     create_attribute_file(tmp, {{"format", kFormat}, {"config", header.config_text}}, root);
     for (const auto& [name, group] : groups) write_array_group(tmp, name, group);
     verify_checkpoint(MPI_COMM_SELF, tmp);
@@ -174,6 +178,7 @@ CheckpointHeader read_checkpoint_header(MPI_Comm comm, const std::string& path) 
   header.config_text = file.attribute_string("/", "config");
   header.nx = file.attribute_int("/", "nx");
   header.ny = file.attribute_int("/", "ny");
+  if (file.has_attribute("/", "provenance")) header.provenance = file.attribute_string("/", "provenance");
   return header;
 }
 

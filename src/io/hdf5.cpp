@@ -6,9 +6,30 @@
 #include <algorithm>
 #include <array>
 #include <iterator>
+#include <string>
 #include <type_traits>
 
 #include "bplbm/core/error.hpp"
+#include "bplbm/io/field_file.hpp"
+
+namespace bplbm::io {
+namespace {
+std::string& provenance_text() {
+  static std::string text;
+  return text;
+}
+}  // namespace
+
+void set_provenance(const std::string& line) { provenance_text() = line; }
+const std::string& provenance() { return provenance_text(); }
+
+std::string hdf5_library_version() {
+  unsigned major = 0, minor = 0, release = 0;
+  H5get_libversion(&major, &minor, &release);
+  return std::to_string(major) + "." + std::to_string(minor) + "." + std::to_string(release);
+}
+
+}  // namespace bplbm::io
 
 namespace bplbm::io::hdf5 {
 
@@ -76,7 +97,10 @@ Handle make(Id id, Kind kind, const std::string& path, const std::string& op) {
 
 Handle create_file(const std::string& path, Id fapl, const std::string& op) {
   silence_errors();
-  return make(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl), Kind::kFile, path, op);
+  Handle file = make(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl), Kind::kFile, path, op);
+  if (!io::provenance().empty())
+    write_text_attribute(file.get(), "provenance", io::provenance(), path, "attribute provenance");
+  return file;
 }
 
 Handle open_file(const std::string& path, unsigned flags, Id fapl, const std::string& op) {

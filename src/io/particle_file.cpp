@@ -4,6 +4,7 @@
 #include <hdf5.h>
 
 #include "bplbm/io/hdf5.hpp"
+#include "bplbm/io/root_write.hpp"
 
 namespace bplbm::io {
 namespace {
@@ -44,6 +45,7 @@ void write_bonds(hid_t file, const std::string& path, const ParticleFrame& f) {
 }  // namespace
 
 void write_particle_file(const std::string& path, const ParticleFrame& f, std::int64_t step, double time_s) {
+  fault_point("particles", path);
   hdf5::Handle file = hdf5::create_file(path, H5P_DEFAULT, "create the file");
   const hid_t h = file.get();
   const hsize_t n = f.id.size();

@@ -11,6 +11,7 @@
 #include <utility>
 
 #include "bplbm/core/error.hpp"
+#include "bplbm/io/root_write.hpp"
 #include "bplbm/io/summary.hpp"
 
 namespace bplbm::io {
@@ -64,6 +65,7 @@ SeriesCsv& SeriesCsv::operator=(SeriesCsv&& other) noexcept {
 
 void SeriesCsv::open(const std::string& path, const std::vector<std::string>& columns) {
   if (file_ != nullptr) close();
+  fault_point("series", path);
   std::FILE* f = std::fopen(path.c_str(), "wb");
   if (f == nullptr) throw core::IoError("cannot create series '" + path + "': " + errno_text());
   const std::string header = header_line(columns);
@@ -80,6 +82,7 @@ void SeriesCsv::open(const std::string& path, const std::vector<std::string>& co
 void SeriesCsv::open_append(const std::string& path, const std::vector<std::string>& columns,
                             std::optional<double> keep_rows_up_to) {
   if (file_ != nullptr) close();
+  fault_point("series", path);
   std::string text;
   {
     std::ifstream in(path, std::ios::binary);
@@ -93,8 +96,10 @@ void SeriesCsv::open_append(const std::string& path, const std::vector<std::stri
   if (text.empty()) return open(path, columns);
   const std::string header = header_line(columns);
   if (text.compare(0, header.size(), header) != 0)
-    throw core::IoError("series '" + path +
-                        "' has a different header than expected: " + header.substr(0, header.size() - 1));
+    throw core::InputError("series '" + path + "' has other columns than this run writes (" +
+                           header.substr(0, header.size() - 1) +
+                           "): a continued run must keep the [analysis] of the run it continues; start it in "
+                           "another output.dir instead");
   // Keep complete rows only, and with keep_rows_up_to only those whose first value is not greater.
   std::string kept = header;
   for (std::size_t pos = header.size(); pos < text.size();) {
@@ -118,6 +123,7 @@ void SeriesCsv::row(const std::vector<double>& values) {
   if (values.size() != ncolumns_)
     throw std::logic_error("SeriesCsv::row: " + std::to_string(values.size()) + " values for " +
                            std::to_string(ncolumns_) + " columns of '" + path_ + "'");
+  fault_point("series", path_);
   std::string line;
   for (std::size_t k = 0; k < values.size(); ++k) {
     if (k) line += ",";

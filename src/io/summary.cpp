@@ -8,6 +8,7 @@
 
 #include "bplbm/core/error.hpp"
 #include "bplbm/core/text.hpp"
+#include "bplbm/io/root_write.hpp"
 
 namespace bplbm::io {
 namespace {
@@ -83,6 +84,9 @@ std::string Summary::to_json() const {
   return out + (first ? "}\n" : "\n}\n");
 }
 
-void Summary::write(const std::string& path) const { write_file_atomically(path, to_json()); }
+void Summary::write(const std::string& path) const {
+  fault_point("summary", path);
+  write_file_atomically(path, to_json());
+}
 
 }  // namespace bplbm::io

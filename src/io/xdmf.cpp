@@ -11,6 +11,7 @@
 
 #include "bplbm/core/error.hpp"
 #include "bplbm/core/text.hpp"
+#include "bplbm/io/root_write.hpp"
 #include "bplbm/io/summary.hpp"
 
 namespace bplbm::io {
@@ -220,6 +221,7 @@ void append_and_write(std::vector<Output>& outputs, Output output, const std::st
                       const Render& render) {
   outputs.push_back(std::move(output));
   try {
+    fault_point("xdmf", path);
     write_file_atomically(path, render());
   } catch (...) {
     outputs.pop_back();

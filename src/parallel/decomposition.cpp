@@ -2,6 +2,7 @@
 
 #include <petscdmda.h>
 
+#include <stdexcept>
 #include <string>
 
 #include "bplbm/core/error.hpp"
@@ -16,6 +17,26 @@ void check(PetscErrorCode ierr, const char* what) {
     throw core::Error(core::ExitCode::kOther,
                       std::string("PETSc call failed in domain decomposition: ") + what);
   }
+}
+
+/// A PETSc option that is a number of ranks, read as text first so that a value that is not a whole number
+/// is invalid input (exit 2) named as such, not PETSc's error report.
+void read_count_option(const char* name, PetscInt& value, PetscBool& set) {
+  char text[64] = {};
+  check(PetscOptionsGetString(nullptr, nullptr, name, text, sizeof text, &set), name);
+  if (!set) return;
+  const std::string given(text);
+  std::size_t used = 0;
+  long long n = 0;
+  try {
+    n = std::stoll(given, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (given.empty() || used != given.size() || n < 1 || n > 1000000000)
+    throw core::InputError(std::string("PETSc option ") + name + " '" + given +
+                           "': expected a whole number of ranks (>= 1)");
+  value = static_cast<PetscInt>(n);
 }
 
 }  // namespace
@@ -36,10 +57,8 @@ Decomposition::Decomposition(MPI_Comm comm, std::int64_t nx, std::int64_t ny, bo
   PetscInt opt_px = PETSC_DECIDE, opt_py = PETSC_DECIDE;
   PetscBool set_x = PETSC_FALSE, set_y = PETSC_FALSE;
   if (use_options) {
-    check(PetscOptionsGetInt(nullptr, nullptr, "-da_processors_x", &opt_px, &set_x),
-          "reading -da_processors_x");
-    check(PetscOptionsGetInt(nullptr, nullptr, "-da_processors_y", &opt_py, &set_y),
-          "reading -da_processors_y");
+    read_count_option("-da_processors_x", opt_px, set_x);
+    read_count_option("-da_processors_y", opt_py, set_y);
   }
   if ((set_x && (opt_px < 1 || size_ % opt_px != 0)) || (set_y && (opt_py < 1 || size_ % opt_py != 0)) ||
       (set_x && set_y && opt_px * opt_py != size_)) {

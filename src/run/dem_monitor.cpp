@@ -17,7 +17,7 @@ DemMonitor::DemMonitor(dem::DemSystem& system, MPI_Comm comm, double dt, std::st
       max_overlap_ratio_(max_overlap_ratio),
       initial_particles_(system.particles().size()),
       initial_bonds_(system.bonds().size()),
-      output_(dir_) {}
+      output_(dir_, comm_) {}
 
 std::vector<std::string> DemMonitor::columns() const {
   return {

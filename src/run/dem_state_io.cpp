@@ -1,7 +1,9 @@
 #include "bplbm/run/dem_state_io.hpp"
 
+#include <limits>
 #include <stdexcept>
 #include <string>
+#include <unordered_set>
 #include <utility>
 
 namespace bplbm::run {
@@ -94,6 +96,15 @@ dem::DemState dem_state_from_group(const io::ArrayGroup& g) {
                  "particle_torque", "particle_fx_ext", "particle_fy_ext", "particle_torque_ext"},
                 {"particle_id", "particle_flags"});
   s.id = g.integer("particle_id");
+  // Ids are the particles' names everywhere (bonds, contacts, files): non-negative 32-bit and unique.
+  std::unordered_set<std::int64_t> seen;
+  for (std::size_t k = 0; k < s.id.size(); ++k) {
+    if (s.id[k] < 0 || s.id[k] > std::numeric_limits<std::int32_t>::max())
+      throw std::invalid_argument("particle_id[" + std::to_string(k) + "] = " + std::to_string(s.id[k]) +
+                                  ": particle ids lie in [0, 2^31 - 1]");
+    if (!seen.insert(s.id[k]).second)
+      throw std::invalid_argument("particle_id " + std::to_string(s.id[k]) + " appears twice");
+  }
   for (std::int64_t f : g.integer("particle_flags")) s.flags.push_back(static_cast<std::uint32_t>(f));
   s.x = g.real("particle_x");
   s.y = g.real("particle_y");

@@ -3,6 +3,7 @@
 
 #include "bplbm/core/log.hpp"
 #include "bplbm/io/field_file.hpp"
+#include "bplbm/io/root_write.hpp"
 #include "bplbm/run/monitor.hpp"
 
 namespace bplbm::run {
@@ -175,20 +176,21 @@ void FluidMonitor::write(std::int64_t step, bool failed, bool) {
     file.set_attribute("/", "config", config_text_);
     file.close();
   }
-  if (!core::is_root()) return;
-  if (!xdmf_) {
-    xdmf_ = std::make_unique<io::XdmfSeries>(dir_ + "/fields.xmf", f.decomposition().nx(),
-                                             f.decomposition().ny(), units_.h);
-    if (restarted_) xdmf_->load_existing(time_s(step));  // keep the outputs before the restart
-  }
-  std::vector<io::XdmfField> attributes = {{"density", "density", false},
-                                           {"pressure", "pressure", false},
-                                           {"velocity", "velocity", true},
-                                           {"cell_type", "cell_type", false, true}};
-  if (solid_field_) attributes.push_back({"solid_weight", "solid_weight", false});
-  if (f.has_subgrid_model()) attributes.push_back({"eddy_viscosity", "eddy_viscosity", false});
-  if (failed) attributes.push_back({"finite", "finite", false, true});
-  xdmf_->add(time_s(step), name, attributes);
+  io::on_root(fluid_.decomposition().comm(), [&] {  // rank 0 keeps the index; every rank learns the outcome
+    if (!xdmf_) {
+      xdmf_ = std::make_unique<io::XdmfSeries>(dir_ + "/fields.xmf", f.decomposition().nx(),
+                                               f.decomposition().ny(), units_.h);
+      if (restarted_) xdmf_->load_existing(time_s(step));  // keep the outputs before the restart
+    }
+    std::vector<io::XdmfField> attributes = {{"density", "density", false},
+                                             {"pressure", "pressure", false},
+                                             {"velocity", "velocity", true},
+                                             {"cell_type", "cell_type", false, true}};
+    if (solid_field_) attributes.push_back({"solid_weight", "solid_weight", false});
+    if (f.has_subgrid_model()) attributes.push_back({"eddy_viscosity", "eddy_viscosity", false});
+    if (failed) attributes.push_back({"finite", "finite", false, true});
+    xdmf_->add(time_s(step), name, attributes);
+  });
 }
 
 void FluidMonitor::write_checkpoint(const std::string& path, const io::CheckpointHeader& header,

@@ -6,18 +6,27 @@
 #include <vector>
 
 #include "bplbm/core/log.hpp"
+#include "bplbm/io/root_write.hpp"
 #include "bplbm/io/summary.hpp"
 
 namespace bplbm::run {
 
 void ParticleOutput::continue_after_restart(double time_s) {
-  if (!core::is_root()) return;
-  xdmf_ = std::make_unique<io::ParticleXdmfSeries>(dir_ + "/particles.xmf");
-  xdmf_->load_existing(time_s);
+  io::on_root(comm_, [&] {
+    xdmf_ = std::make_unique<io::ParticleXdmfSeries>(dir_ + "/particles.xmf");
+    xdmf_->load_existing(time_s);
+  });
 }
 
 void ParticleOutput::write(const dem::DemSystem& system, std::int64_t step, double time_s) {
-  if (!core::is_root()) return;
+  io::on_root(comm_, [&] { write_on_root(system, step, time_s); });
+}
+
+void ParticleOutput::write_breaks(const dem::DemSystem& system) {
+  io::on_root(comm_, [&] { write_breaks_on_root(system); });
+}
+
+void ParticleOutput::write_on_root(const dem::DemSystem& system, std::int64_t step, double time_s) {
   const dem::ParticleStore& p = system.particles();
   // Rows in id order, so that files of any run compare row by row.
   std::vector<std::size_t> order(p.size());
@@ -69,15 +78,16 @@ void ParticleOutput::write(const dem::DemSystem& system, std::int64_t step, doub
   xdmf_->add(time_s, name, f.id.size(), f.bond_a.size());
 }
 
-void ParticleOutput::write_breaks(const dem::DemSystem& system) {
+void ParticleOutput::write_breaks_on_root(const dem::DemSystem& system) {
   const auto& breaks = system.bond_breaks();
-  if (!core::is_root() || (breaks_file_ && breaks.size() == breaks_written_)) return;
+  if (breaks_file_ && breaks.size() == breaks_written_) return;
   std::string text = "step,time_s,id_a,id_b,mode,x_m,y_m,overlap_m,shear_force_n\n";
   for (const dem::BondBreak& b : breaks) {
     text += core::format("%lld,%.17g,%lld,%lld,%s,%.17g,%.17g,%.17g,%.17g\n", static_cast<long long>(b.step),
                          b.time, static_cast<long long>(b.id_a), static_cast<long long>(b.id_b),
                          dem::bond_break_mode_name(b.mode), b.x, b.y, b.overlap, b.shear_force);
   }
+  io::fault_point("bond_breaks", dir_ + "/bond_breaks.csv");
   io::write_file_atomically(dir_ + "/bond_breaks.csv", text);
   breaks_written_ = breaks.size();
   breaks_file_ = true;

@@ -1,10 +1,14 @@
 #include "bplbm/run/time_loop.hpp"
 
+#include <algorithm>
+#include <filesystem>
 #include <stdexcept>
 
 #include "bplbm/core/error.hpp"
 #include "bplbm/core/log.hpp"
+#include "bplbm/core/memory.hpp"
 #include "bplbm/core/stop_request.hpp"
+#include "bplbm/io/root_write.hpp"
 
 namespace bplbm::run {
 
@@ -80,10 +84,13 @@ void TimeLoop::write_output(bool failed, bool unstable) {
 void TimeLoop::write_checkpoint() {
   core::ScopedStage timed(timers_, stage_io_);
   const auto [nx, ny] = monitor_.lattice();
-  const io::CheckpointHeader header{step_, monitor_.time_s(step_), settings_.config_text, nx, ny};
+  const io::CheckpointHeader header{step_, monitor_.time_s(step_), settings_.config_text, nx,
+                                    ny,    io::provenance()};
   std::vector<std::pair<std::string, io::ArrayGroup>> groups;
   for (const StatePart& part : plan_.state) groups.emplace_back(part.name, part.save());
   monitor_.write_checkpoint(io::checkpoint_path(settings_.output_dir, step_), header, groups);
+  last_checkpoint_wall_ = MPI_Wtime();
+  remove_old_checkpoints();
 }
 
 void TimeLoop::check_and_record(bool check_step) {
@@ -96,17 +103,16 @@ void TimeLoop::check_and_record(bool check_step) {
     // The row of a failing check is written too: the series shows what went wrong.
     std::vector<double> extra;
     if (plan_.analysis.at_check) extra = plan_.analysis.at_check(monitor_.time_s(step_));  // collective
-    if (core::is_root()) {
+    io::on_root(monitor_.comm(), [&] {  // every rank learns whether the row was written
       std::vector<double> row = {static_cast<double>(step_), monitor_.time_s(step_)};
       const std::vector<double> own = monitor_.values();
       row.insert(row.end(), own.begin(), own.end());
       row.insert(row.end(), extra.begin(), extra.end());
       series_.row(row);
-    }
+    });
   }
   if (!result.failure.empty()) {
-    loop_seconds_ = MPI_Wtime() - loop_start_;
-    loop_io_seconds_ = timers_.seconds(stage_io_) - io_before_loop_;
+    stop_loop_clock();
     write_output(true, result.unstable);
     if (result.unstable) {
       write_summary("unstable", static_cast<int>(core::ExitCode::kUnstable), result.failure);
@@ -140,7 +146,7 @@ void TimeLoop::progress(bool force) {
 }
 
 void TimeLoop::run() {
-  if (core::is_root()) {
+  io::on_root(monitor_.comm(), [&] {
     const std::string path = settings_.output_dir + "/series.csv";
     std::vector<std::string> columns = {"step", "time_s"};
     const std::vector<std::string> own = monitor_.columns();
@@ -151,11 +157,11 @@ void TimeLoop::run() {
     } else {
       series_.open(path, columns);
     }
-  }
+  });
   monitor_.begin();
-  const std::int64_t poll = stop_poll_interval();
+  const std::int64_t poll_interval = stop_poll_interval();
   if (settings_.output_interval > 0 && !restarted_) write_output();
-  loop_start_ = MPI_Wtime();
+  loop_start_ = last_checkpoint_wall_ = MPI_Wtime();
   io_before_loop_ = timers_.seconds(stage_io_);
   while (step_ < settings_.end_step) {
     run_stages(plan_.step, step_ids_, step_ + 1);
@@ -170,13 +176,16 @@ void TimeLoop::run() {
     if (check_step || output_now || checkpoint_now) check_and_record(check_step);
     if (output_now) write_output();
     if (checkpoint_now) write_checkpoint();
-    if (!last && step_ % poll == 0) {
-      const std::string reason = stop_reason();
+    if (!last && step_ % poll_interval == 0) {
+      const auto [reason, checkpoint_due] = poll();
       if (!reason.empty()) interrupt(reason, output_now, checkpoint_now);
+      if (checkpoint_due && !checkpoint_now) {
+        check_and_record(false);  // a failing state is reported, not checkpointed
+        write_checkpoint();
+      }
     }
   }
-  loop_seconds_ = MPI_Wtime() - loop_start_;
-  loop_io_seconds_ = timers_.seconds(stage_io_) - io_before_loop_;
+  stop_loop_clock();
   if (settings_.write_final && last_output_step_ != step_) write_output();
   monitor_.finish();
   progress(true);
@@ -193,6 +202,11 @@ void TimeLoop::run() {
   write_summary("ok", 0, "done");
 }
 
+void TimeLoop::stop_loop_clock() {
+  loop_seconds_ = MPI_Wtime() - loop_start_;
+  loop_io_seconds_ = timers_.seconds(stage_io_) - io_before_loop_;
+}
+
 std::int64_t TimeLoop::stop_poll_interval() const {
   // The ranks agree on stopping by a reduction: every step where a rank's step is long (about 10^6 cell
   // updates or more), every power of two of steps below that, so that it costs little against the step
@@ -206,20 +220,38 @@ std::int64_t TimeLoop::stop_poll_interval() const {
   return poll;
 }
 
-std::string TimeLoop::stop_reason() {
-  int flags[2] = {core::stop_signal(), 0};
-  if (settings_.wall_limit_s > 0.0 && MPI_Wtime() - program_start_ >= settings_.wall_limit_s) flags[1] = 1;
-  MPI_Allreduce(MPI_IN_PLACE, flags, 2, MPI_INT, MPI_MAX, monitor_.comm());
-  if (flags[0] != 0) return std::string("caught ") + core::signal_name(flags[0]);
+std::pair<std::string, bool> TimeLoop::poll() {
+  const double now = MPI_Wtime();
+  int flags[3] = {core::stop_signal(), 0, 0};
+  if (settings_.wall_limit_s > 0.0 && now - program_start_ >= settings_.wall_limit_s) flags[1] = 1;
+  if (settings_.checkpoint_wall_interval_s > 0.0 &&
+      now - last_checkpoint_wall_ >= settings_.checkpoint_wall_interval_s)
+    flags[2] = 1;
+  MPI_Allreduce(MPI_IN_PLACE, flags, 3, MPI_INT, MPI_MAX, monitor_.comm());
+  if (flags[0] != 0) return {std::string("caught ") + core::signal_name(flags[0]), false};
   if (flags[1] != 0)
-    return core::format("run.wall_limit (%.6g s of wall clock) reached", settings_.wall_limit_s);
-  return "";
+    return {core::format("run.wall_limit (%.6g s of wall clock) reached", settings_.wall_limit_s), false};
+  return {"", flags[2] != 0};
+}
+
+void TimeLoop::remove_old_checkpoints() {
+  if (settings_.checkpoint_keep <= 0) return;
+  io::on_root(monitor_.comm(), [&] {
+    std::vector<std::pair<long long, std::filesystem::path>> found;
+    std::error_code ec;
+    for (const auto& entry : std::filesystem::directory_iterator(settings_.output_dir, ec)) {
+      if (const auto step = io::checkpoint_step_of(entry.path().filename().string()))
+        found.emplace_back(*step, entry.path());
+    }
+    std::sort(found.begin(), found.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+    for (std::size_t k = static_cast<std::size_t>(settings_.checkpoint_keep); k < found.size(); ++k)
+      std::filesystem::remove(found[k].second, ec);
+  });
 }
 
 void TimeLoop::interrupt(const std::string& reason, bool output_written, bool checkpoint_written) {
   check_and_record(false);  // a failing state is reported as such (exit 3 or 1), not checkpointed
-  loop_seconds_ = MPI_Wtime() - loop_start_;
-  loop_io_seconds_ = timers_.seconds(stage_io_) - io_before_loop_;
+  stop_loop_clock();
   if (!checkpoint_written) write_checkpoint();
   if (!output_written) write_output();
   progress(true);
@@ -244,7 +276,18 @@ void TimeLoop::write_summary(const std::string& status, int exit_code, const std
   double work_max = 0.0, work_sum = 0.0;
   MPI_Allreduce(&work, &work_max, 1, MPI_DOUBLE, MPI_MAX, comm);
   MPI_Allreduce(&work, &work_sum, 1, MPI_DOUBLE, MPI_SUM, comm);
-  if (!core::is_root()) return;
+  double peak = core::peak_resident_bytes().value_or(0.0);
+  MPI_Allreduce(MPI_IN_PLACE, &peak, 1, MPI_DOUBLE, MPI_MAX, comm);
+  if (peak > 0.0) summary_.set("memory_peak_mib", peak / (1024.0 * 1024.0));
+  if (settings_.memory_estimate_bytes > 0.0)
+    summary_.set("memory_estimate_mib", settings_.memory_estimate_bytes / (1024.0 * 1024.0));
+  io::on_root(comm,
+              [&] { write_summary_file(status, exit_code, message, ranks, work_max, work_sum, stage); });
+}
+
+void TimeLoop::write_summary_file(const std::string& status, int exit_code, const std::string& message,
+                                  int ranks, double work_max, double work_sum,
+                                  const std::vector<double>& stage) {
   const std::int64_t steps = step_ - start_step_;
   summary_.set("work_max_s", work_max);
   summary_.set("work_mean_s", work_sum / ranks);
@@ -252,6 +295,7 @@ void TimeLoop::write_summary(const std::string& status, int exit_code, const std
   summary_.set("status", status);
   summary_.set("exit_code", static_cast<std::int64_t>(exit_code));
   summary_.set("message", message);
+  for (const auto& [key, value] : settings_.provenance.entries) summary_.set(key, value);
   summary_.set("ranks", static_cast<std::int64_t>(ranks));
   summary_.set("steps", steps);
   summary_.set("final_step", step_);

@@ -53,6 +53,8 @@ void read_loop_settings(const core::Config& cfg, double dt, Settings& rs) {
   rs.output_interval = cfg.integer("output.interval");
   rs.write_final = cfg.boolean("output.final");
   rs.checkpoint_interval = cfg.integer("output.checkpoint_interval");
+  rs.checkpoint_wall_interval_s = cfg.real("output.checkpoint_wall_interval");
+  rs.checkpoint_keep = cfg.integer("output.checkpoint_keep");
   rs.wall_limit_s = cfg.real("run.wall_limit");
 }
 

@@ -173,7 +173,7 @@ CoupledParticles install_particles(const Config& cfg, CoupledSetup setup, lbm::F
                         }});
   }
   // Particles with every field output (same step numbers), bond_breaks.csv kept current.
-  auto output = std::make_shared<run::ParticleOutput>(cfg.string("output.dir"));
+  auto output = std::make_shared<run::ParticleOutput>(cfg.string("output.dir"), fluid.decomposition().comm());
   const std::shared_ptr<const dem::DemSystem> system = cp.system;
   cp.at_output.push_back({"particle_output", run::Stage::Kind::kOther, [=](std::int64_t step, double t) {
                             output->write(*system, step, t);

@@ -12,6 +12,7 @@
 #include "bplbm/analysis/flow.hpp"
 #include "bplbm/core/error.hpp"
 #include "bplbm/core/log.hpp"
+#include "bplbm/core/memory.hpp"
 #include "bplbm/run/time_step.hpp"
 #include "bplbm/scenes/coupled.hpp"
 #include "bplbm/scenes/dem_scene.hpp"
@@ -858,10 +859,63 @@ Scene build_fluid_scene(const Config& cfg, FluidSceneInput in, MPI_Comm comm) {
 
 }  // namespace
 
+namespace {
+
+/// Bytes as GiB for a message: three significant digits, whole GiB from 1000 up.
+std::string gib(double bytes) {
+  const double g = bytes / (1024.0 * 1024.0 * 1024.0);
+  return g >= 1000.0 ? format("%.0f", g) : format("%.3g", g);
+}
+
+/// The peak resident memory per rank of a fluid or coupled scene, in bytes: a fixed part (MPI, PETSc,
+/// HDF5, the program), the lattice (two sets of populations, cell types, the coverage of solids and the
+/// output's buffers) and the replicated particles. Fitted to the peaks summary.json reports
+/// (memory_peak_mib) of channel.cfg at 400 x 100 to 3200 x 800 cells (225 B per cell, 48 MiB) and of
+/// wellbore.cfg on 2 ranks (290 B per cell with moving solids; docs/robustness.md).
+double memory_estimate(const Config& cfg, int ranks) {
+  const double cells =
+      static_cast<double>(cfg.integer("domain.nx")) * static_cast<double>(cfg.integer("domain.ny"));
+  const bool coupled = cfg.string("scene.type") == "coupled";
+  const double particles =
+      coupled && cfg.given("particles.count") ? static_cast<double>(cfg.integer("particles.count")) : 0.0;
+  return 48.0 * 1024.0 * 1024.0 + cells / ranks * (coupled ? 290.0 : 225.0) + particles * 1024.0;
+}
+
+/// Collective: refuses (exit 2) a lattice whose estimated memory per rank exceeds what each rank may take
+/// on its node; returns the estimate and a line for the start-up print-out.
+std::pair<double, std::string> check_memory(const Config& cfg, MPI_Comm comm) {
+  int ranks = 1;
+  MPI_Comm_size(comm, &ranks);
+  const double need = memory_estimate(cfg, ranks);
+  const std::optional<double> available = core::available_bytes_per_rank(comm);
+  const std::string cells =
+      format("%lld x %lld cells on %d rank(s)", static_cast<long long>(cfg.integer("domain.nx")),
+             static_cast<long long>(cfg.integer("domain.ny")), ranks);
+  if (available && need > *available)
+    cfg.fail("domain.nx",
+             format("the lattice (%s) needs about %s GiB per rank, %s GiB available per rank (the smaller "
+                    "of MemAvailable and the cgroup limit, shared by the ranks on a node): use more nodes or "
+                    "a coarser lattice",
+                    cells.c_str(), gib(need).c_str(), gib(*available).c_str()));
+  std::string line = "memory: about " + gib(need) + " GiB per rank estimated (" + cells + ")";
+  if (available) line += ", " + gib(*available) + " GiB available per rank";
+  return {need, line};
+}
+
+}  // namespace
+
 Scene build_scene(const Config& cfg, MPI_Comm comm) {
   if (cfg.string("scene.type") == "dem") return build_dem_scene(cfg, comm);
+  // Before any preparation or allocation: a lattice that cannot fit is refused at once.
+  std::optional<std::pair<double, std::string>> memory;
+  if (cfg.given("domain.nx") && cfg.given("domain.ny")) memory = check_memory(cfg, comm);
   FluidSceneInput in = read_fluid_scene(cfg);
-  return build_fluid_scene(cfg, std::move(in), comm);
+  Scene scene = build_fluid_scene(cfg, std::move(in), comm);
+  if (memory) {
+    scene.settings.memory_estimate_bytes = memory->first;
+    scene.derived.push_back(memory->second);
+  }
+  return scene;
 }
 
 void check_restart_compatible(const Config& cfg, const std::string& saved_config, const std::string& path) {

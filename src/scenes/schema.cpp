@@ -157,7 +157,20 @@ void add_run_keys(core::Schema& s) {
                 1e12));
   s.add(integer("output.checkpoint_interval", "steps",
                 "steps between checkpoints OUTPUT_DIR/checkpoint-<step>.h5; 0 = none", "0", 0, 1e12));
+  s.add(
+      real("output.checkpoint_wall_interval", "s",
+           "wall-clock seconds between checkpoints as well (taken at the next step where the ranks agree on "
+           "stopping, about every 10^6 cell updates per rank); 0 = none",
+           "0", 0, kInf));
+  s.add(integer("output.checkpoint_keep", "",
+                "newest checkpoints kept in output.dir (older ones are removed after each new one); 0 = all",
+                "0", 0, 1e9));
   s.add(KeySpec{"output.final", KeyType::kBoolean, "", "write the fields of the final step", "true"});
+  s.add(KeySpec{"output.overwrite", KeyType::kBoolean, "",
+                "a run that starts at step 0 in an output.dir holding another run's results (series, "
+                "fields, particles, checkpoints) removes them first; false: such a run is refused (exit 2). "
+                "Also --overwrite",
+                "false"});
 }
 
 /// [boundary.<side>] and the boundary schedules.

@@ -14,6 +14,7 @@ import os
 import re
 import shutil
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -793,6 +794,9 @@ BAD_CASES = [
     ("unknown option", None, ["--frobnicate"], 2, "unknown option"),
     ("output dir cannot be created", None, ["--set", "output.dir=/proc/bplbm/out"], 4, "output.dir"),
     ("bad process grid", None, ["-da_processors_x", "3"], 2, "da_processors"),
+    ("process grid not a number", None, ["-da_processors_x", "abc"], 2, "whole number of ranks"),
+    ("lattice that cannot fit", None, ["--set", "domain.nx=1000000", "--set", "domain.ny=1000000"], 2,
+     "GiB per rank"),
     ("force with Zou-He", None, ["--set", "boundary.left.type=pressure", "--set", "boundary.left.pressure=0",
                                  "--set", "boundary.right.type=pressure", "--set", "boundary.right.pressure=0",
                                  "--set", "fluid.acceleration_x=1"], 2, "not supported"),
@@ -839,6 +843,132 @@ def check_settling_disc():
     code1, s1, _, _ = run(inp("settling-disc.cfg"), "settling-disc-1", ranks=1)
     expect(code1 == 0 and abs(s1["re_max"] / s["re_max"] - 1) <= 1e-9,
            f"1 rank: re_max {s1['re_max']:.12g} vs 2 ranks {s['re_max']:.12g} (1e-9 relative)")
+
+
+def check_output_dir():
+    """Output directories: a fresh run into another run's results is refused (exit 2) leaving them as they
+    were, --overwrite replaces them; a run that fails with exit 2 in a directory holding an 'ok' summary
+    leaves status 'error', exit_code 2; a second run in a busy directory is refused (exit 2, naming the
+    first run, under 20 s) without touching it; a lock left by a process that is gone is taken over;
+    output.checkpoint_keep keeps the newest checkpoints, output.checkpoint_wall_interval checkpoints by the
+    wall clock."""
+    cfg = inp("taylor-green.cfg")
+    out = os.path.join(ARGS.work, "outdir-used")
+    code, s, _, _ = run(cfg, "outdir-used", sets=["run.steps=100"])
+    expect(code == 0 and s["status"] == "ok", "first run exits 0")
+    code, s, text, _ = run(cfg, "outdir-used", sets=["run.steps=200"], expect_code=2, fresh=False)
+    expect(code == 2 and "holds another run's results" in text and s["status"] == "ok" and s["final_step"] == 100,
+           f"a fresh run into its results: exit {code} (want 2), the first run's summary kept")
+    code, s, text, _ = run(cfg, "outdir-used", sets=["run.steps=200"], extra=["--overwrite"], fresh=False)
+    expect(code == 0 and s["final_step"] == 200 and "removed the" in text, "--overwrite replaces them")
+    code, s, _, _ = run(cfg, "outdir-used", sets=["run.steps=-5"], expect_code=2, fresh=False)
+    expect(code == 2 and s is not None and s["status"] == "error" and s["exit_code"] == 2,
+           "an invalid input leaves summary.json status 'error', exit_code 2 over the 'ok' one")
+    expect(not os.path.exists(os.path.join(out, "bplbm.lock")), "no lock left behind")
+
+    code, _, _, _ = run(cfg, "outdir-keep", sets=["run.steps=1000", "output.checkpoint_interval=100",
+                                                  "output.checkpoint_keep=2"])
+    kept = sorted(f for f in os.listdir(os.path.join(ARGS.work, "outdir-keep")) if f.startswith("checkpoint-"))
+    expect(code == 0 and kept == ["checkpoint-1000.h5", "checkpoint-900.h5"],
+           f"output.checkpoint_keep = 2 keeps the newest two: {kept}")
+    code, _, _, _ = run(cfg, "outdir-wall", sets=["run.steps=1000", "output.checkpoint_wall_interval=1e-9",
+                                                  "output.checkpoint_keep=1"])
+    kept = sorted(f for f in os.listdir(os.path.join(ARGS.work, "outdir-wall")) if f.startswith("checkpoint-"))
+    expect(code == 0 and len(kept) == 1 and kept[0] != "checkpoint-1000.h5",
+           f"output.checkpoint_wall_interval checkpoints by the wall clock without a step interval: {kept}")
+
+    busy = os.path.join(ARGS.work, "outdir-busy")
+    shutil.rmtree(busy, ignore_errors=True)
+    first = subprocess.Popen(solver_command(cfg, busy, 2, ["run.steps=1000000"], []), stdout=subprocess.DEVNULL,
+                             stderr=subprocess.DEVNULL)
+    deadline = time.time() + 60
+    while time.time() < deadline and not os.path.exists(os.path.join(busy, "series.csv")):
+        time.sleep(0.05)
+    with open(os.path.join(busy, "bplbm.lock")) as f:
+        lock = f.read()
+    code, _, text, wall = run(cfg, "outdir-busy", sets=["run.steps=100"], extra=["--overwrite"], expect_code=2,
+                              fresh=False)
+    expect(code == 2 and "in use by another run" in text and wall < 20,
+           f"a second run in a busy directory: exit {code} (want 2) in {wall:.1f} s, names the first run")
+    with open(os.path.join(busy, "bplbm.lock")) as f:
+        expect(f.read() == lock and not os.path.exists(os.path.join(busy, "summary.json")),
+               "the busy directory's lock is untouched and no summary written into it")
+    first.send_signal(signal.SIGUSR1)
+    expect(first.wait(timeout=120) == 5, "the first run stops with exit 5 on SIGUSR1")
+    expect(not os.path.exists(os.path.join(busy, "bplbm.lock")), "and removes its lock")
+
+    gone = subprocess.Popen(["true"])
+    gone.wait()
+    with open(os.path.join(busy, "bplbm.lock"), "w") as f:
+        f.write(f"host={socket.gethostname()}\npid={gone.pid}\nstarted=2026-01-01T00:00:00Z\njob=\n")
+    code, s, text, _ = run(cfg, "outdir-busy", sets=["run.steps=100"], extra=["--overwrite"], fresh=False)
+    expect(code == 0 and "taking over" in text, "a lock whose process is gone is taken over")
+
+
+def check_io_faults():
+    """I/O failures on rank 0 alone (the test fault hook BPLBM_FAULT fails its N-th write of a kind as a full
+    disk would): each of the series, XDMF, particle, bond-break, summary and checkpoint writes in turn makes
+    every rank exit with 4 in under 30 s (no hang), with summary.json status 'io_error' naming the fault
+    where summary.json itself can be written; a restart whose series columns differ from the checkpointed
+    run's (its analysis removed) is refused with exit 2 before its first step."""
+    tg = inp("taylor-green.cfg")
+    fluid = ["run.steps=400", "output.interval=100", "output.checkpoint_interval=200"]
+    dem = inp("bond-tension.cfg")
+    cases = [("series:3", tg, fluid), ("xdmf:2", tg, fluid), ("summary:1", tg, fluid), ("checkpoint:1", tg, fluid),
+             ("particles:2", dem, ["output.interval=200"]), ("bond_breaks:2", dem, ["output.interval=200"]),
+             ("checkpoint:1", dem, ["output.checkpoint_interval=200"])]
+    for k, (fault, cfg, sets) in enumerate(cases):
+        name = f"fault-{k}"
+        out = os.path.join(ARGS.work, name)
+        shutil.rmtree(out, ignore_errors=True)
+        env = dict(os.environ, BPLBM_FAULT=fault)
+        t0 = time.time()
+        p = subprocess.run(solver_command(cfg, out, 2, sets, []), capture_output=True, text=True, timeout=120,
+                           env=env)
+        wall = time.time() - t0
+        text = p.stdout + p.stderr
+        path = os.path.join(out, "summary.json")
+        s = json.load(open(path)) if os.path.exists(path) else None
+        said = s is not None and s["status"] == "io_error" and s["exit_code"] == 4 and "BPLBM_FAULT" in s["message"]
+        ok = p.returncode == 4 and wall < 30 and "No space left on device" in text and (said or fault == "summary:1")
+        if not ok:
+            print(text[-2000:])
+        expect(ok, f"{os.path.basename(cfg)} with BPLBM_FAULT={fault}: exit {p.returncode} (want 4) in {wall:.1f} s"
+                   f", summary.json says why: {said}")
+
+    code, _, _, _ = run(tg, "fault-columns", sets=["run.steps=200", "output.checkpoint_interval=100",
+                                                   "analysis.type=energy"])
+    expect(code == 0, "run with analysis energy (three series columns) and a checkpoint exits 0")
+    checkpoint = os.path.join(ARGS.work, "fault-columns", "checkpoint-100.h5")
+    code, _, text, _ = run(tg, "fault-columns", sets=["run.steps=200", "analysis.type=none"],
+                           extra=["--restart", checkpoint], expect_code=2, fresh=False)
+    expect(code == 2 and "other columns" in text, f"a restart without the [analysis]: exit {code} (want 2)")
+
+
+def check_bad_sample():
+    """A prepared sample (particles.generator = "checkpoint") whose particle ids are out of range (-1, 10^12;
+    written without digests, as another tool would): exit 4 naming the file and the id, under 20 s."""
+    code, _, _, _ = run(inp("bond-tension.cfg"), "sample-source", sets=["output.checkpoint_interval=100",
+                                                                         "run.steps=100"])
+    expect(code == 0, "bond-tension run with a checkpoint exits 0")
+    with open(inp("bond-tension.cfg")) as f:
+        text = f.read()
+    head, tail = text.index('generator = "list"'), text.index("[contact]")
+    for bad in (-1, 10**12):
+        sample = os.path.join(ARGS.work, f"sample-id{bad}.h5")
+        shutil.copy(os.path.join(ARGS.work, "sample-source", "checkpoint-100.h5"), sample)
+        with h5py.File(sample, "r+") as f:
+            ids = f["dem/particle_id"]
+            values = ids[...]
+            values[0] = bad
+            ids[...] = values
+            del ids.attrs["bplbm_digest"]
+        cfg = os.path.join(ARGS.work, f"sample-id{bad}.cfg")
+        with open(cfg, "w") as f:
+            f.write(text[:head] + f'generator = "checkpoint"\nfile = "{sample}"\ndensity = 3000.0\n\n' + text[tail:])
+        code, _, out, wall = run(cfg, f"sample-id{bad}", expect_code=4)
+        expect(code == 4 and sample in out and f"= {bad}" in out and wall < 20,
+               f"particle id {bad}: exit {code} (want 4) naming the file and the id, {wall:.1f} s")
 
 
 def check_bad_input():

@@ -105,7 +105,7 @@ TEST(SeriesCsv, HeaderRowsAppendAndRestart) {
   more.row({3e-3, 30, -1.5});
   more.close();
   EXPECT_EQ(slurp(path), three + "0.0030000000000000001,30,-1.5\n");
-  EXPECT_THROW(more.open_append(path, {"t_s", "step"}), IoError);
+  EXPECT_THROW(more.open_append(path, {"t_s", "step"}), bplbm::core::InputError);  // other columns: exit 2
   EXPECT_FALSE(more.is_open());
 
   // A crash left a partial line; the restart from t = 1e-3 drops it and the later rows.

@@ -95,6 +95,12 @@ class Config {
   static Config parse(std::string_view text, const std::string& filename, const Schema& schema,
                       const std::vector<Override>& overrides);
 
+  /// The string value `key` ("section.name") would have, read without validation from `text` and the
+  /// overrides (the last override wins, one pair of quotes removed), or none where it is not given or the
+  /// text is not TOML. For reports about an input that failed to parse (e.g. where to write summary.json).
+  static std::optional<std::string> peek_string(std::string_view text, const std::vector<Override>& overrides,
+                                                std::string_view key);
+
   /// True if `key` was explicitly given (file or --set). Does not mark the key as used.
   bool given(std::string_view key) const;
 

@@ -11,7 +11,5 @@ void install_stop_handlers();
 int stop_signal();
 /// "SIGTERM", "SIGINT", "SIGUSR1" or "signal N".
 const char* signal_name(int signal);
-/// For tests: as if `signal` had been caught.
-void request_stop(int signal);
 
 }  // namespace bplbm::core

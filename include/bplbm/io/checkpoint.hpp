@@ -5,12 +5,14 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "bplbm/io/array_group.hpp"
 #include "bplbm/io/field_file.hpp"
+#include "bplbm/io/root_write.hpp"
 
 namespace bplbm::io {
 
@@ -24,6 +26,7 @@ struct CheckpointHeader {
   double time_s;
   std::string config_text;
   std::int64_t nx, ny;
+  std::string provenance;  // the writing build's (attribute provenance; empty where it has none)
 };
 
 /// Writes populations f_0..f_8 (each a LocalField of the owned box) as datasets "f0".."f8" (ny, nx) plus
@@ -47,10 +50,8 @@ void write_replicated_checkpoint(const std::string& path, const CheckpointHeader
 
 /// DIR/checkpoint-<step>.h5, the name every scene's checkpoints have.
 std::string checkpoint_path(const std::string& dir, std::int64_t step);
-
-/// Collective: rank 0's outcome of an I/O step that only it performed (`message` empty: success) reaches
-/// every rank; on failure every rank throws core::IoError(message).
-void share_root_outcome(MPI_Comm comm, std::string message);
+/// The step of a file named checkpoint-<step>.h5 (digits only), or none.
+std::optional<std::int64_t> checkpoint_step_of(const std::string& file_name);
 
 /// Reads the header only (collective; every rank gets it). IoError if not a bplbm checkpoint of this
 /// format_version.

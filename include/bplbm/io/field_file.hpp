@@ -13,6 +13,13 @@
 
 namespace bplbm::io {
 
+/// The line every HDF5 file this process creates carries as root attribute "provenance" (the build and
+/// the libraries: core::Provenance::line()); set once at start, before any file is written (empty: none).
+void set_provenance(const std::string& line);
+const std::string& provenance();
+/// The HDF5 library's version, "MAJOR.MINOR.RELEASE".
+std::string hdf5_library_version();
+
 /// Global lattice size and the box this rank owns (x fastest). Cell (i, j) of the global lattice has centre
 /// ((i + 0.5) h, (j + 0.5) h) in metres. A rank may own an empty box (xm == 0 or ym == 0).
 struct Box {

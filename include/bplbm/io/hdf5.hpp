@@ -53,7 +53,9 @@ bool check_bool(Status tri, const std::string& path, const std::string& op);
 /// Takes ownership of `id`; fail(path, op) if it is negative.
 Handle make(Id id, Kind kind, const std::string& path, const std::string& op);
 
-/// H5Fcreate (truncating) and H5Fopen with file access list `fapl` (H5P_DEFAULT: serial), checked.
+/// H5Fcreate (truncating) and H5Fopen with file access list `fapl` (H5P_DEFAULT: serial), checked. A
+/// created file gets the root attribute "provenance" (io::set_provenance) where one is set; with an MPI-IO
+/// `fapl` the call is collective, as H5Fcreate is.
 Handle create_file(const std::string& path, Id fapl, const std::string& op);
 Handle open_file(const std::string& path, unsigned flags, Id fapl, const std::string& op);
 

@@ -22,8 +22,9 @@ class SeriesCsv {
 
   /// Truncates `path` and writes the header. IoError on failure.
   void open(const std::string& path, const std::vector<std::string>& columns);
-  /// Restart: keeps the existing rows and appends. IoError if the header differs from `columns`. A missing
-  /// or empty file is opened as by open(). A partial last line (a crash in mid-write) is dropped, and with
+  /// Restart: keeps the existing rows and appends. core::InputError (exit 2) if the header differs from
+  /// `columns` (a continued run with another analysis), IoError if the file cannot be read. A missing or
+  /// empty file is opened as by open(). A partial last line (a crash in mid-write) is dropped, and with
   /// `keep_rows_up_to`, so is every row whose first value is greater (rows a crashed run wrote after the
   /// checkpoint it restarts from); the file is then rewritten atomically first.
   void open_append(const std::string& path, const std::vector<std::string>& columns,

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "bplbm/core/build_info.hpp"
 #include "bplbm/core/timer.hpp"
 #include "bplbm/io/checkpoint.hpp"
 #include "bplbm/io/series.hpp"
@@ -27,14 +28,18 @@ struct LoopSettings {
   std::int64_t check_interval = 100;
   double progress_interval_s = 10.0;
   std::string output_dir;
-  std::int64_t output_interval = 0;      // steps between outputs; 0 = none
-  bool write_final = true;               // an output of the last step
-  std::int64_t checkpoint_interval = 0;  // steps between OUTPUT_DIR/checkpoint-<step>.h5; 0 = none
-  double wall_limit_s = 0.0;             // stop with a checkpoint after this much wall clock; 0 = none
+  std::int64_t output_interval = 0;         // steps between outputs; 0 = none
+  bool write_final = true;                  // an output of the last step
+  std::int64_t checkpoint_interval = 0;     // steps between OUTPUT_DIR/checkpoint-<step>.h5; 0 = none
+  double checkpoint_wall_interval_s = 0.0;  // wall-clock seconds between checkpoints as well; 0 = none
+  std::int64_t checkpoint_keep = 0;         // newest checkpoints kept (older ones removed); 0 = all
+  double wall_limit_s = 0.0;                // stop with a checkpoint after this much wall clock; 0 = none
   /// MPI_Wtime() when the program started (the driver sets it), from which run.wall_limit and
   /// summary.json's wall_s count; none: the time loop's construction.
   std::optional<double> program_start;
-  std::string config_text;  // resolved configuration, stored in outputs and checkpoints
+  core::Provenance provenance;         // the build and its libraries, for summary.json (the driver sets it)
+  double memory_estimate_bytes = 0.0;  // the start-up estimate per rank (summary.json; 0 = none)
+  std::string config_text;             // resolved configuration, stored in outputs and checkpoints
 };
 
 /// Everything a scene puts into its run besides the monitor: the step's stages (from run::time_step), the
@@ -72,13 +77,19 @@ class TimeLoop {
 
  private:
   void run_stages(const std::vector<Stage>& stages, const std::vector<int>& ids, std::int64_t step);
+  void write_summary_file(const std::string& status, int exit_code, const std::string& message, int ranks,
+                          double work_max, double work_sum, const std::vector<double>& stage);  // rank 0
   void write_output(bool failed = false, bool unstable = false);
   void write_checkpoint();
   void check_and_record(bool check_step);
   std::int64_t stop_poll_interval() const;
-  std::string stop_reason();  // collective; "" = go on
+  /// Collective, at the poll steps: why the run must stop ("" = go on), and whether a checkpoint is due by
+  /// the wall clock.
+  std::pair<std::string, bool> poll();
+  void remove_old_checkpoints();  // collective; keeps the newest settings.checkpoint_keep
   [[noreturn]] void interrupt(const std::string& reason, bool output_written, bool checkpoint_written);
   void progress(bool force);
+  void stop_loop_clock();  // the time loop's wall and output time so far (for summary.json's rates)
   double compute_seconds() const { return loop_seconds_ - loop_io_seconds_; }
 
   Monitor& monitor_;
@@ -89,6 +100,7 @@ class TimeLoop {
   int stage_check_ = 0, stage_io_ = 0;
   std::int64_t step_ = 0, start_step_ = 0, last_output_step_ = -1;
   bool restarted_ = false, summary_written_ = false;
+  double last_checkpoint_wall_ = 0.0;
   double program_start_ = 0.0, loop_start_ = 0.0, loop_seconds_ = 0.0, loop_io_seconds_ = 0.0,
          io_before_loop_ = 0.0, last_progress_ = -1e300;
   io::Summary summary_;
