@@ -304,8 +304,11 @@ int run_program(const CommandLine& cl, double program_start) {
     loop->run();
   } catch (const core::Error& e) {
     if (loop && !loop->summary_written()) {
-      loop->write_summary(e.code() == core::ExitCode::kIoFailure ? "io_error" : "error",
-                          static_cast<int>(e.code()), e.what());
+      const core::ExitCode c = e.code();
+      loop->write_summary(c == core::ExitCode::kIoFailure  ? "io_error"
+                          : c == core::ExitCode::kUnstable ? "unstable"
+                                                           : "error",
+                          static_cast<int>(c), e.what());
     } else if (!loop) {
       run::write_failure_summary(dir, out && out->locked(), static_cast<int>(e.code()), e.what(), build);
     }

@@ -164,7 +164,18 @@ void TimeLoop::run() {
   loop_start_ = last_checkpoint_wall_ = MPI_Wtime();
   io_before_loop_ = timers_.seconds(stage_io_);
   while (step_ < settings_.end_step) {
-    run_stages(plan_.step, step_ids_, step_ + 1);
+    try {
+      run_stages(plan_.step, step_ids_, step_ + 1);
+    } catch (const core::Error& e) {
+      // An instability found inside the step (the coupled DEM: a non-finite state, an overlap beyond the
+      // limit; found alike on every rank) leaves the state it reached, as the stability guard does.
+      if (e.code() != core::ExitCode::kUnstable) throw;
+      ++step_;
+      stop_loop_clock();
+      write_output(true, true);
+      write_summary("unstable", static_cast<int>(core::ExitCode::kUnstable), e.what());
+      throw;
+    }
     ++step_;
     const bool last = step_ == settings_.end_step;
     const bool output_now = (settings_.output_interval > 0 && step_ % settings_.output_interval == 0) ||

@@ -971,6 +971,21 @@ def check_bad_sample():
                f"particle id {bad}: exit {code} (want 4) naming the file and the id, {wall:.1f} s")
 
 
+def check_coupled_unstable():
+    """A DEM instability inside a coupled step (settling-disc.cfg thrown at the bottom wall with
+    dem.max_overlap = 1e-7): exit 3, summary.json status 'unstable', and the last fields and particles
+    written at the failing step."""
+    sets = ["particles.y=[0.0013]", "particles.velocity_y=[-0.2]", "dem.max_overlap=1e-7", "run.end_time=0.05"]
+    code, s, text, _ = run(inp("settling-disc.cfg"), "coupled-unstable", sets=sets, expect_code=3)
+    out = os.path.join(ARGS.work, "coupled-unstable")
+    step = s.get("final_step") if s else None
+    expect(code == 3 and s is not None and s["status"] == "unstable" and "overlap" in s["message"],
+           f"exit {code} (want 3), status {s and s['status']}, the overlap named")
+    expect(step is not None and os.path.exists(os.path.join(out, f"fields-{step:08d}.h5")) and
+           os.path.exists(os.path.join(out, f"particles-{step:08d}.h5")),
+           f"fields and particles of the failing step {step} written")
+
+
 def check_bad_input():
     """Bad input: exit 2 (4 for I/O), a message that names the problem, under 20 s, no crash text."""
     for name, content, args, want, needle in BAD_CASES:
