@@ -29,6 +29,13 @@ RESULTS = []
 # with the 1000 x more viscous fluid it broke 3): docs/wellbore.md, "Water". The bound leaves room for
 # another CPU's round-off.
 WATER_STAGE1_MIN_BREAKS = 20
+# In a sanitized build (tools/test --sanitize) wall-time bounds are not asserted: the sanitizers slow every run.
+SANITIZED = os.environ.get("BPLBM_SANITIZED") == "1"
+
+
+def within(wall, limit):
+    """A wall-time bound: wall < limit, or anything in a sanitized build."""
+    return SANITIZED or wall < limit
 
 
 def expect(ok, what):
@@ -234,7 +241,7 @@ def check_damaged_checkpoint():
         damaged_copy(os.path.join(first, "checkpoint-300.h5"), bad, how)
         code, _, text, wall = run(cfg, f"damaged-{how}", sets=["run.steps=400"], extra=["--restart", bad],
                                   expect_code=4)
-        expect(code == 4 and bad in text and needle in text and wall < 5 and "# resolved configuration" not in text,
+        expect(code == 4 and bad in text and needle in text and within(wall, 5) and "# resolved configuration" not in text,
                f"{how} checkpoint: exit {code} (want 4), names the file and '{needle}': {needle in text}, "
                f"{wall:.1f} s (< 5), refused before the scene is built")
     newest = os.path.join(first, "checkpoint-300.h5")
@@ -477,7 +484,7 @@ def check_disc_in_channel():
     code, s, text, wall = run(inp("disc-in-channel.cfg"), "disc-at-outlet", sets=["particles.x=[0.0565]"],
                               expect_code=1)
     expect(code == 1 and "step" in text and "pressure or velocity boundary" in text and s["status"] == "error"
-           and wall < 60, f"a disc reaching the outlet stops the run: exit {code}, summary {s['status']}, "
+           and within(wall, 60), f"a disc reaching the outlet stops the run: exit {code}, summary {s['status']}, "
                           f"{wall:.1f} s")
 
 
@@ -587,7 +594,7 @@ def check_wellbore_small():
     docs/wellbore.md lists exist; tools/plot writes erosion.png, probes.png and one snapshot per stage."""
     code, s, text, wall = run(inp("wellbore-small.cfg"), "wellbore-small", ranks=2, sets=["run.end_time=0.2"])
     expect(code == 0 and s is not None and s["status"] == "ok", f"wellbore-small exits 0 ({wall:.0f} s)")
-    expect(wall <= 300.0, f"wall time {wall:.0f} s <= 300 s")
+    expect(within(wall, 300.0 + 1e-9), f"wall time {wall:.0f} s <= 300 s")
     check_stage_list(text, s)
     c = series("wellbore-small")
     for key in ("time_s", "pressure_difference_pa", "erosion_ratio", "broken_bonds", "probe_a_speed_m_s",
@@ -888,7 +895,7 @@ def check_output_dir():
         lock = f.read()
     code, _, text, wall = run(cfg, "outdir-busy", sets=["run.steps=100"], extra=["--overwrite"], expect_code=2,
                               fresh=False)
-    expect(code == 2 and "in use by another run" in text and wall < 20,
+    expect(code == 2 and "in use by another run" in text and within(wall, 20),
            f"a second run in a busy directory: exit {code} (want 2) in {wall:.1f} s, names the first run")
     with open(os.path.join(busy, "bplbm.lock")) as f:
         expect(f.read() == lock and not os.path.exists(os.path.join(busy, "summary.json")),
@@ -930,7 +937,7 @@ def check_io_faults():
         path = os.path.join(out, "summary.json")
         s = json.load(open(path)) if os.path.exists(path) else None
         said = s is not None and s["status"] == "io_error" and s["exit_code"] == 4 and "BPLBM_FAULT" in s["message"]
-        ok = p.returncode == 4 and wall < 30 and "No space left on device" in text and (said or fault == "summary:1")
+        ok = p.returncode == 4 and within(wall, 30) and "No space left on device" in text and (said or fault == "summary:1")
         if not ok:
             print(text[-2000:])
         expect(ok, f"{os.path.basename(cfg)} with BPLBM_FAULT={fault}: exit {p.returncode} (want 4) in {wall:.1f} s"
@@ -967,7 +974,7 @@ def check_bad_sample():
         with open(cfg, "w") as f:
             f.write(text[:head] + f'generator = "checkpoint"\nfile = "{sample}"\ndensity = 3000.0\n\n' + text[tail:])
         code, _, out, wall = run(cfg, f"sample-id{bad}", expect_code=4)
-        expect(code == 4 and sample in out and f"= {bad}" in out and wall < 20,
+        expect(code == 4 and sample in out and f"= {bad}" in out and within(wall, 20),
                f"particle id {bad}: exit {code} (want 4) naming the file and the id, {wall:.1f} s")
 
 
@@ -1006,7 +1013,7 @@ def check_bad_input():
         text = p.stdout + p.stderr
         crash = any(w in text for w in ("Segmentation", "core dumped", "terminate called", "PETSC ERROR",
                                         "MPI_ABORT", "Abort"))
-        ok = p.returncode == want and needle in text and wall < 20 and not crash
+        ok = p.returncode == want and needle in text and within(wall, 20) and not crash
         if not ok:
             print(text[-1500:])
         expect(ok, f"bad input '{name}': exit {p.returncode} (want {want}), {wall:.1f} s, "
