@@ -12,6 +12,7 @@
 #include <ctime>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 #include <vector>
 
@@ -76,7 +77,13 @@ bool may_take_over(const LockInfo& info) {
   const long pid = std::strtol(info.pid.c_str(), &end, 10);
   if (info.pid.empty() || *end != '\0' || pid <= 0) return false;
   if (pid == static_cast<long>(getpid())) return true;
-  return kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH;
+  if (kill(static_cast<pid_t>(pid), 0) != 0) return errno == ESRCH;
+  // A killed process lingers as a zombie until it is reaped: it holds nothing any more.
+  std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
+  std::string text((std::istreambuf_iterator<char>(stat)), std::istreambuf_iterator<char>());
+  const std::size_t close = text.rfind(')');
+  return close != std::string::npos && close + 2 < text.size() &&
+         (text[close + 2] == 'Z' || text[close + 2] == 'X');
 }
 
 /// Creates the lock file exclusively; false if it exists. IoError on another failure.
