@@ -18,7 +18,7 @@
 
 #include "bplbm/core/error.hpp"
 #include "bplbm/core/log.hpp"
-#include "bplbm/io/checkpoint.hpp"
+#include "bplbm/io/root_write.hpp"
 #include "bplbm/io/summary.hpp"
 
 namespace bplbm::run {
@@ -105,28 +105,29 @@ bool create_lock(const std::string& path) {
   return true;
 }
 
-/// Rank 0's part of claim(): "" on success, else "I" (input error) or "O" (I/O error) and the message.
-std::string claim_on_root(const std::string& dir, const std::string& where) {
+/// Rank 0's part of claim(); core::InputError (busy) or core::IoError (not writable) on failure.
+void claim_on_root(const std::string& dir, const std::string& where) {
   std::error_code ec;
   fs::create_directories(dir, ec);
-  if (ec) return "O" + where + ": key 'output.dir': cannot create '" + dir + "': " + ec.message();
+  if (ec) throw core::IoError(where + ": key 'output.dir': cannot create '" + dir + "': " + ec.message());
   const std::string lock = dir + "/" + kLockFile;
   try {
     if (!create_lock(lock)) {
       const LockInfo other = read_lock(lock);
       if (!may_take_over(other))
-        return "I" + where + ": key 'output.dir': '" + dir + "' is in use by another run (" + other.text() +
-               "; lock file " + lock +
-               "): wait for it to end, choose another output.dir, or remove the lock file if that run is "
-               "gone";
+        throw core::InputError(
+            where + ": key 'output.dir': '" + dir + "' is in use by another run (" + other.text() +
+            "; lock file " + lock +
+            "): wait for it to end, choose another output.dir, or remove the lock file if that run is "
+            "gone");
       core::print_root("taking over " + lock + " of a run that is gone (" + other.text() + ")");
       fs::remove(lock, ec);
       if (!create_lock(lock))
-        return "I" + where + ": key 'output.dir': '" + dir + "' was just taken by another run (lock file " +
-               lock + ")";
+        throw core::InputError(where + ": key 'output.dir': '" + dir +
+                               "' was just taken by another run (lock file " + lock + ")");
     }
   } catch (const core::IoError& e) {
-    return "O" + where + ": key 'output.dir': '" + dir + "' is not writable: " + e.what();
+    throw core::IoError(where + ": key 'output.dir': '" + dir + "' is not writable: " + e.what());
   }
   for (const auto& entry : fs::directory_iterator(dir, ec)) {
     const std::string name = entry.path().filename().string();
@@ -135,18 +136,6 @@ std::string claim_on_root(const std::string& dir, const std::string& where) {
     if (fs::remove(entry.path(), ec))
       core::print_root("removed " + entry.path().string() + " (left by an interrupted write)");
   }
-  return "";
-}
-
-/// Broadcasts rank 0's outcome ("" or a kind letter and a message) and throws it on every rank.
-void share_outcome(MPI_Comm comm, std::string outcome) {
-  int length = static_cast<int>(outcome.size());
-  MPI_Bcast(&length, 1, MPI_INT, 0, comm);
-  if (length == 0) return;
-  outcome.resize(static_cast<std::size_t>(length));
-  MPI_Bcast(outcome.data(), length, MPI_CHAR, 0, comm);
-  if (outcome[0] == 'I') throw core::InputError(outcome.substr(1));
-  throw core::IoError(outcome.substr(1));
 }
 
 bool has_suffix(const std::string& s, const std::string& suffix) {
@@ -166,9 +155,11 @@ bool is_result(const std::string& name) {
 OutputDir OutputDir::claim(MPI_Comm comm, const std::string& dir, const std::string& where) {
   int rank = 0;
   MPI_Comm_rank(comm, &rank);
-  std::string outcome = rank == 0 ? claim_on_root(dir, where) : "";
-  const bool locked = rank == 0 && outcome.empty();
-  share_outcome(comm, std::move(outcome));
+  bool locked = false;
+  io::on_root(comm, [&] {
+    claim_on_root(dir, where);
+    locked = true;
+  });
   return OutputDir(comm, dir, where, locked);
 }
 
@@ -187,10 +178,7 @@ OutputDir::~OutputDir() {
 }
 
 void OutputDir::start_fresh(bool overwrite) const {
-  int rank = 0;
-  MPI_Comm_rank(comm_, &rank);
-  std::string outcome;
-  if (rank == 0) {
+  io::on_root(comm_, [&] {
     std::vector<std::string> found;
     std::error_code ec;
     for (const auto& entry : fs::directory_iterator(dir_, ec))
@@ -200,19 +188,18 @@ void OutputDir::start_fresh(bool overwrite) const {
       std::string list;
       for (std::size_t k = 0; k < found.size() && k < 4; ++k) list += (k ? ", " : "") + found[k];
       if (found.size() > 4) list += core::format(" and %zu more", found.size() - 4);
-      outcome = "I" + where_ + ": key 'output.dir': '" + dir_ + "' holds another run's results (" + list +
-                "): choose another output.dir, continue that run with --restart latest, or replace it with "
-                "--overwrite (output.overwrite = true)";
-    } else {
-      for (const std::string& name : found) fs::remove(dir_ + "/" + name, ec);
-      if (!found.empty()) {
-        fs::remove(dir_ + "/summary.json", ec);
-        core::print_root(core::format("--overwrite: removed the %zu result files of the run before in %s",
-                                      found.size(), dir_.c_str()));
-      }
+      throw core::InputError(where_ + ": key 'output.dir': '" + dir_ + "' holds another run's results (" +
+                             list +
+                             "): choose another output.dir, continue that run with --restart latest, or "
+                             "replace it with --overwrite (output.overwrite = true)");
     }
-  }
-  share_outcome(comm_, std::move(outcome));
+    for (const std::string& name : found) fs::remove(dir_ + "/" + name, ec);
+    if (!found.empty()) {
+      fs::remove(dir_ + "/summary.json", ec);
+      core::print_root(core::format("--overwrite: removed the %zu result files of the run before in %s",
+                                    found.size(), dir_.c_str()));
+    }
+  });
 }
 
 void write_failure_summary(const std::string& dir, bool ours, int exit_code, const std::string& message,
