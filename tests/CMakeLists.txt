@@ -22,6 +22,16 @@ foreach(np 2 3 4)
   add_test(NAME mpi_lattice_np${np} COMMAND ${BPLBM_MPIEXEC} -np ${np} $<TARGET_FILE:mpi_lattice_tests>)
   set_tests_properties(mpi_io_np${np} mpi_lattice_np${np} PROPERTIES ENVIRONMENT "${BPLBM_MPI_ENV}")
 endforeach()
+# Particles over ranks against the one-rank run, also on 1 and 8 ranks and a 1 x 4 grid.
+add_executable(mpi_dem_tests mpi/test_dem_exchange.cpp mpi/petsc_main.cpp)
+target_link_libraries(mpi_dem_tests PRIVATE bplbm_dem bplbm_parallel PkgConfig::PETSC GTest::gtest)
+foreach(np 1 2 3 4 8)
+  add_test(NAME mpi_dem_np${np} COMMAND ${BPLBM_MPIEXEC} -np ${np} $<TARGET_FILE:mpi_dem_tests>)
+  set_tests_properties(mpi_dem_np${np} PROPERTIES ENVIRONMENT "${BPLBM_MPI_ENV}")
+endforeach()
+add_test(NAME mpi_dem_np4_grid1x4 COMMAND ${BPLBM_MPIEXEC} -np 4 $<TARGET_FILE:mpi_dem_tests>
+         -da_processors_x 1 -da_processors_y 4)
+set_tests_properties(mpi_dem_np4_grid1x4 PROPERTIES ENVIRONMENT "${BPLBM_MPI_ENV}")
 add_test(NAME mpi_lattice_np4_grid4x1 COMMAND ${BPLBM_MPIEXEC} -np 4 $<TARGET_FILE:mpi_lattice_tests>
          -da_processors_x 4 -da_processors_y 1)
 set_tests_properties(mpi_lattice_np4_grid4x1 PROPERTIES ENVIRONMENT "${BPLBM_MPI_ENV}")

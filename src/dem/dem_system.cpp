@@ -92,6 +92,10 @@ void DemSystem::update_neighbours() {
   if (contacts_.needs_rebuild(particles_)) contacts_.rebuild(particles_, walls_, bonds_);
 }
 
+bool DemSystem::neighbours_stale() const {
+  return bond_layout_ != particles_.layout_version() || contacts_.needs_rebuild(particles_);
+}
+
 void DemSystem::compute_forces(double dt_history) {
   ParticleStore& p = particles_;
   std::fill(p.fx.begin(), p.fx.end(), 0.0);
@@ -114,10 +118,11 @@ void DemSystem::compute_forces(double dt_history) {
         continue;
       }
       const Vec2 mid = Vec2{p.x[bond.a], p.y[bond.a]} + kin.arm_a * kin.n;
-      breaks_.push_back(
-          BondBreak{step_, time_, bond.id_a, bond.id_b,
-                    r.state == BondState::kBrokenTension ? BondBreakMode::kTension : BondBreakMode::kShear,
-                    mid.x, mid.y, kin.overlap, r.shear_force});
+      if (!p.is_ghost(bond.a))
+        breaks_.push_back(
+            BondBreak{step_, time_, bond.id_a, bond.id_b,
+                      r.state == BondState::kBrokenTension ? BondBreakMode::kTension : BondBreakMode::kShear,
+                      mid.x, mid.y, kin.overlap, r.shear_force});
       if (ContactPair* c = contacts_.find(bond.id_a, bond.id_b)) c->bonded = false;
     }
     bonds_.resize(kept);
@@ -159,6 +164,7 @@ void DemSystem::step(double dt) {
   drift(particles_, dt);
   ++step_;
   time_ += dt;
+  if (halo_ != nullptr) halo_->update(*this);
   update_neighbours();
   compute_forces(dt);
   kick(particles_, params_.motion, 0.5 * dt);

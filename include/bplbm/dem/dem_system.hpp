@@ -1,7 +1,9 @@
 // The serial core of the bonded particle model (docs/model.md §6): particles, walls, bonds and contacts, and
-// one time step as a list of named stages. Not collective; nothing here knows MPI or the lattice. Parallel
-// ghosts and migration are to come on top: interactions are keyed by global ids and pairs involving ghosts
-// are computed like any other (forces on ghosts are simply not integrated here).
+// one time step as a list of named stages. Not collective; nothing here knows MPI or the lattice. A
+// decomposed run adds a Halo (dem/particle_exchange.hpp) that keeps ghost copies of the neighbours' particles
+// current: interactions are keyed by global ids, summed in the order of those ids, and pairs involving ghosts
+// are computed like any other (forces on ghosts are simply not integrated here), so that an owned particle
+// sees the same sums, bit for bit, however the particles are spread over ranks.
 #pragma once
 
 #include <cstdint>
@@ -57,6 +59,17 @@ struct Energy {
   double total() const { return kinetic() + elastic() + gravitational; }
 };
 
+class DemSystem;
+
+/// Keeps the ghosts of a decomposed system current (dem/particle_exchange.hpp). DemSystem::step() calls
+/// update() after the drift, before the neighbour list and the forces; it may move particles between ranks
+/// and replace the ghosts (restore()), or only refresh the ghosts' positions and velocities.
+class Halo {
+ public:
+  virtual ~Halo() = default;
+  virtual void update(DemSystem& sys) = 0;
+};
+
 class DemSystem {
  public:
   /// Validates the parameters (throws std::invalid_argument).
@@ -81,9 +94,16 @@ class DemSystem {
   /// Every bond failure so far, in order.
   const std::vector<BondBreak>& bond_breaks() const { return breaks_; }
 
-  /// One step of dt [s]: kick(dt/2) -> drift(dt) -> neighbours -> forces (zero, bonds, contacts, walls) ->
-  /// kick(dt/2), the external force and gravity entering in the kicks.
+  /// One step of dt [s]: kick(dt/2) -> drift(dt) -> [halo] -> neighbours -> forces (zero, bonds, contacts,
+  /// walls) -> kick(dt/2), the external force and gravity entering in the kicks.
   void step(double dt);
+  /// The halo of a decomposed run (not owned; null: none). With a halo, step() is collective.
+  void set_halo(Halo* halo) { halo_ = halo; }
+  Halo* halo() const { return halo_; }
+  /// True if update_neighbours() would rebuild the contact list (a particle moved more than skin / 2, the
+  /// layout or the walls changed).
+  bool neighbours_stale() const;
+  const ContactList& contact_list() const { return contacts_; }
 
   // The stages of step(), for callers that interleave their own (ghost exchange, coupling).
   /// Rebuilds the contact list if it is out of date (and refreshes bond indices after a layout change).
@@ -92,7 +112,8 @@ class DemSystem {
   /// histories over dt_history [s] (0 for a force evaluation that is not a step). A bonded pair feels only
   /// its bond. Bonds that fail are removed and recorded with the current step() count and time (appending to
   /// the break list is the loop's only allocation), and the pair meets the contact law in this same
-  /// evaluation.
+  /// evaluation. A failure is recorded where the bond's first particle (id_a) is owned, so that a bond
+  /// computed on two ranks is recorded once.
   void compute_forces(double dt_history);
 
   /// The state to continue from (see DemState). Computes the forces first if they are not current.
@@ -163,6 +184,7 @@ class DemSystem {
   ContactList contacts_;
   std::uint64_t bond_layout_ = ~std::uint64_t{0};
   bool forces_current_ = false;
+  Halo* halo_ = nullptr;
   std::int64_t step_ = 0;
   double time_ = 0.0;
 };

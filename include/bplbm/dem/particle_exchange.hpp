@@ -1,0 +1,124 @@
+// Particles spread over ranks (docs/model.md §9): the rank whose box holds a particle's centre owns it,
+// and every rank holds ghost copies of the particles within `reach` of its box. As in LAMMPS (Plimpton
+// 1995, "exchange" and "borders" on reneighbouring steps, "forward communication" between them), particles
+// change owner and the ghost lists are rebuilt only when the contact list must be rebuilt anyway (some
+// particle moved half the Verlet skin); between those steps the owners send their ghosts' positions and
+// velocities, in a fixed order, to the neighbour ranks only. Bonds and contact histories travel with their
+// particle. Owned particles see the same pairs as on one rank, summed in the same order of global ids
+// (dem/dem_system.hpp), so their state is bitwise that of a one-rank run.
+#pragma once
+
+#include <mpi.h>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "bplbm/dem/dem_system.hpp"
+
+namespace bplbm::parallel {
+class Decomposition;
+}
+
+namespace bplbm::dem {
+
+/// The ranks' boxes in metres: a px x py grid of boxes, column fastest, split at the interior cuts; the
+/// outer boxes reach to infinity, so that every point has exactly one owner.
+class RankGrid {
+ public:
+  /// `x_cuts` (px - 1 values) and `y_cuts` (py - 1), increasing; `ranks`: px * py ranks, column fastest,
+  /// each of 0 .. px py - 1 once. Throws std::invalid_argument otherwise.
+  RankGrid(std::vector<double> x_cuts, std::vector<double> y_cuts, std::vector<int> ranks);
+  /// The boxes of a lattice decomposition whose cell (i, j) covers [x0 + i h, x0 + (i + 1) h) x [y0 + j h,
+  /// ...).
+  static RankGrid from_decomposition(const parallel::Decomposition& d, double x0, double y0, double h);
+
+  int size() const { return static_cast<int>(ranks_.size()); }
+  int columns() const { return static_cast<int>(x_cuts_.size()) + 1; }
+  int rows() const { return static_cast<int>(y_cuts_.size()) + 1; }
+  const std::vector<double>& x_cuts() const { return x_cuts_; }
+  const std::vector<double>& y_cuts() const { return y_cuts_; }
+  /// The rank whose box holds (x, y) (a point on a cut belongs to the box above it).
+  int owner(double x, double y) const;
+  /// Distance [m] from (x, y) to `rank`'s box (0 inside).
+  double distance(int rank, double x, double y) const;
+  /// Distance [m] between the boxes of ranks a and b (0 if they touch).
+  double box_distance(int a, int b) const;
+
+ private:
+  struct Span {
+    double lo, hi;
+  };
+  Span column_span(int column) const;
+  Span row_span(int row) const;
+
+  std::vector<double> x_cuts_, y_cuts_;
+  std::vector<int> ranks_;               // rank of (column, row), column fastest
+  std::vector<int> column_of_, row_of_;  // by rank
+};
+
+/// What the exchange has done so far, for the benchmarks' communication report.
+struct ExchangeStats {
+  std::int64_t updates = 0;       // calls of update()
+  std::int64_t reneighbours = 0;  // of which migrated and rebuilt the ghosts
+  std::int64_t migrated = 0;      // particles sent to a new owner
+  std::int64_t messages = 0;      // point-to-point messages sent
+  std::int64_t bytes = 0;         // bytes sent in them
+  double seconds = 0.0;           // wall time spent in update() and rebuild()
+};
+
+class ParticleExchange final : public Halo {
+ public:
+  /// `reach` [m] > 0: ghosts are sent to every rank whose box lies within reach of the particle. It must
+  /// cover every interaction an owned particle can have until the next rebuild: 2 r_max + the Verlet skin +
+  /// the longest a bond gets before it breaks (and the fluid coverage's reach in coupled runs). Not
+  /// collective; throws std::invalid_argument if the grid does not match the communicator.
+  ParticleExchange(MPI_Comm comm, RankGrid grid, double reach);
+
+  /// Collective. From a system that holds every particle on every rank (as built from input): keeps what
+  /// this rank owns and its ghosts, the bonds and contacts of owned particles, and the bond failures whose
+  /// first particle is owned. Attaches itself as the system's halo.
+  void distribute(DemSystem& sys);
+  /// Collective, each step after the drift (DemSystem::step): migrates and rebuilds the ghosts if some rank's
+  /// contact list is stale, else refreshes the ghosts. Throws core::UnstableError on every rank if a particle
+  /// left for a rank that is not a neighbour, or a bond's partner is beyond the reach.
+  void update(DemSystem& sys) override;
+  /// Collective: migrates and rebuilds the ghosts now (after particles were removed or changed by hand).
+  void rebuild(DemSystem& sys);
+
+  const RankGrid& grid() const { return grid_; }
+  double reach() const { return reach_; }
+  /// Ranks whose box lies within reach of this rank's box, increasing.
+  const std::vector<int>& neighbours() const { return neighbours_; }
+  const ExchangeStats& stats() const { return stats_; }
+
+ private:
+  struct Ghosts {
+    std::vector<std::int32_t> send;  // local indices of owned particles whose copies go to this neighbour
+    std::int32_t recv_begin = 0, recv_end = 0;  // local index range of the ghosts it sends
+  };
+  /// Sends owned particles that left this box to their new owners, then rebuilds the ghosts.
+  void migrate(DemSystem& sys, bool forces_valid);
+  /// From the owned particles `next` (with the bond failures to keep) and candidate interactions: fetches
+  /// the ghosts, keeps the interactions of owned particles once each, and restores the system to that.
+  void build_ghosts(DemSystem& sys, DemState next, std::vector<Bond> bonds, std::vector<ContactPair> pairs,
+                    std::vector<WallContact> walls, bool forces_valid);
+  /// Sends the owned particles' positions and velocities to the ranks that hold them as ghosts.
+  void refresh_ghosts(DemSystem& sys);
+  /// Sends `out[k]` to neighbours_[k] and returns what each sent here (one message each way per neighbour).
+  std::vector<std::vector<char>> swap(const std::vector<std::vector<char>>& out, int tag);
+  /// Throws core::UnstableError on every rank if `error` is not empty on some rank (the lowest such rank's
+  /// message).
+  void agree(const std::string& error) const;
+
+  MPI_Comm comm_;
+  int rank_ = 0;
+  RankGrid grid_;
+  double reach_;
+  std::vector<int> neighbours_;
+  std::vector<Ghosts> ghosts_;  // by neighbour
+  std::vector<std::vector<char>> send_buffers_, recv_buffers_;
+  ExchangeStats stats_;
+};
+
+}  // namespace bplbm::dem

@@ -1,0 +1,259 @@
+// Particles spread over ranks (docs/model.md §9): owners, ghosts and migration give, on any rank count and
+// process grid, the one-rank run bit for bit. Every rank runs the one-rank system itself as the reference
+// and compares the particles it owns (every per-particle array, forces included) and the bond failures it
+// records; the counts are summed over ranks so that no particle is lost or doubled.
+#include <gtest/gtest.h>
+#include <mpi.h>
+#include <petscsys.h>
+
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <vector>
+
+#include "bplbm/core/error.hpp"
+#include "bplbm/dem/bond_model.hpp"
+#include "bplbm/dem/dem_system.hpp"
+#include "bplbm/dem/particle_exchange.hpp"
+#include "bplbm/parallel/decomposition.hpp"
+
+namespace {
+
+using namespace bplbm;
+using dem::DemSystem;
+
+constexpr double kSide = 1.0;          // the box [0, 1] x [0, 1] m
+constexpr std::int64_t kCells = 20;    // coarse grid the decomposition splits (0.05 m cells)
+constexpr double kRadiusMax = 0.0105;  // [m]
+
+dem::DemParams block_params() {
+  dem::DemParams params;
+  params.skin = 0.3 * 0.009;
+  params.contact = dem::ContactParams{.k_n = 5e7, .k_t = 5e7, .damping_ratio = 0.5, .friction = 0.3};
+  params.bond = dem::BondParams{
+      .k_n = 2e7, .k_t = 2e7, .tensile_strength = 20.0, .softening_ratio = 2.0, .damping_ratio = 0.0};
+  return params;
+}
+
+/// The ghost reach of a system of these laws: 2 r_max + skin + the longest a bond gets (|delta_2| past its
+/// rest state, which lies within the bonding tolerance).
+double reach_of(const dem::DemParams& params, double tolerance) {
+  return 2.0 * kRadiusMax + params.skin + std::abs(dem::BondModel(*params.bond).delta_2()) + tolerance;
+}
+
+/// A bonded triangular block of discs with radii 0.0098 .. 0.0105 m filling the box, drifting at 0.3 m/s in x
+/// and in y with a random jitter of 4 mm/s (fixed seed): the undamped bonds stretch and soften, a few break
+/// near step 500 and every bond by step 1500 in a cascade, after which the grains collide and scatter, and
+/// cross the ranks' boxes all the while. The same on every rank.
+DemSystem bonded_block(double& dt) {
+  DemSystem sys(block_params());
+  std::uint64_t state = 12345;
+  auto uniform = [&] {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<double>(state >> 11) * 0x1.0p-53;
+  };
+  const double pitch = 0.0205, row = pitch * std::sqrt(3.0) / 2.0;
+  std::int64_t id = 0;
+  for (int j = 0; 0.03 + j * row < 0.97; ++j) {
+    for (int i = 0; 0.03 + i * pitch + (j % 2) * 0.5 * pitch < 0.97; ++i) {
+      dem::DiscSpec d;
+      d.id = id++;
+      d.x = 0.03 + i * pitch + (j % 2) * 0.5 * pitch;
+      d.y = 0.03 + j * row;
+      d.radius = 0.0098 + 0.0007 * uniform();
+      d.density = 2650.0;
+      d.vx = 0.3 + 0.008 * (uniform() - 0.5);
+      d.vy = 0.3 + 0.008 * (uniform() - 0.5);
+      sys.particles().add(d);
+    }
+  }
+  for (const dem::Wall& w : dem::box_walls(0.0, 0.0, kSide, kSide)) sys.add_wall(w);
+  sys.create_bonds(1e-3, true);
+  dt = sys.suggested_time_step(0.1);
+  return sys;
+}
+
+dem::RankGrid grid_of_world() {
+  const parallel::Decomposition d(PETSC_COMM_WORLD, kCells, kCells, false, false);
+  return dem::RankGrid::from_decomposition(d, 0.0, 0.0, kSide / static_cast<double>(kCells));
+}
+
+bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+/// Number of owned particles of `sys` whose every array differs from `ref`'s particle of the same id.
+long mismatches(const DemSystem& sys, const DemSystem& ref) {
+  const dem::ParticleStore& p = sys.particles();
+  const dem::ParticleStore& q = ref.particles();
+  long bad = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (p.is_ghost(i)) continue;
+    const std::ptrdiff_t k = q.index_of(p.id[i]);
+    if (k < 0) {
+      ++bad;
+      continue;
+    }
+    const auto j = static_cast<std::size_t>(k);
+    const std::vector<double> dem::ParticleStore::*arrays[] = {
+        &dem::ParticleStore::x,      &dem::ParticleStore::y,      &dem::ParticleStore::vx,
+        &dem::ParticleStore::vy,     &dem::ParticleStore::theta,  &dem::ParticleStore::omega,
+        &dem::ParticleStore::radius, &dem::ParticleStore::mass,   &dem::ParticleStore::fx,
+        &dem::ParticleStore::fy,     &dem::ParticleStore::torque, &dem::ParticleStore::inertia};
+    for (const auto a : arrays) {
+      if (!same_bits((p.*a)[i], (q.*a)[j])) {
+        ++bad;
+        break;
+      }
+    }
+  }
+  return bad;
+}
+
+long sum(long v) {
+  MPI_Allreduce(MPI_IN_PLACE, &v, 1, MPI_LONG, MPI_SUM, MPI_COMM_WORLD);
+  return v;
+}
+
+long owned_count(const DemSystem& sys) {
+  long n = 0;
+  for (std::size_t i = 0; i < sys.particles().size(); ++i) n += sys.particles().is_ghost(i) ? 0 : 1;
+  return n;
+}
+
+/// Bond failures recorded here that the one-rank run did not record at the same step, bit for bit.
+long foreign_breaks(const DemSystem& sys, const DemSystem& ref) {
+  long bad = 0;
+  for (const dem::BondBreak& b : sys.bond_breaks()) {
+    bool found = false;
+    for (const dem::BondBreak& r : ref.bond_breaks()) {
+      if (r.id_a == b.id_a && r.id_b == b.id_b) {
+        found = r.step == b.step && r.mode == b.mode && same_bits(r.x, b.x) && same_bits(r.y, b.y) &&
+                same_bits(r.overlap, b.overlap) && same_bits(r.shear_force, b.shear_force);
+        break;
+      }
+    }
+    bad += found ? 0 : 1;
+  }
+  return bad;
+}
+
+TEST(ParticleExchange, BondedBlockIsBitwiseTheOneRankRun) {
+  double dt = 0.0;
+  DemSystem ref = bonded_block(dt);
+  DemSystem sys = bonded_block(dt);
+  const long total = static_cast<long>(ref.particles().size());
+  dem::ParticleExchange exchange(MPI_COMM_WORLD, grid_of_world(), reach_of(sys.params(), 1e-3));
+  exchange.distribute(sys);
+  EXPECT_EQ(sum(owned_count(sys)), total);
+  for (int step = 1; step <= 2000; ++step) {
+    ref.step(dt);
+    sys.step(dt);
+    if (step % 1000 == 0) {
+      EXPECT_EQ(sum(mismatches(sys, ref)), 0) << "step " << step;
+      EXPECT_EQ(sum(owned_count(sys)), total) << "step " << step;
+    }
+  }
+  // The run tested something: bonds broke, and with several ranks grains changed owner.
+  const long breaks = sum(static_cast<long>(sys.bond_breaks().size()));
+  EXPECT_EQ(breaks, static_cast<long>(ref.bond_breaks().size()));
+  EXPECT_GT(breaks, 20);
+  EXPECT_EQ(sum(foreign_breaks(sys, ref)), 0);
+  EXPECT_GT(exchange.stats().reneighbours, 1);
+  int size = 1, rank = 0;
+  MPI_Comm_size(MPI_COMM_WORLD, &size);
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  const long migrated = sum(static_cast<long>(exchange.stats().migrated));
+  if (rank == 0)
+    std::printf(
+        "%ld particles, %ld bond failures, %ld migrations, %lld rebuilds of the ghosts in 2000 steps\n",
+        total, breaks, migrated, static_cast<long long>(exchange.stats().reneighbours));
+  if (size > 1) {
+    EXPECT_GT(migrated, 0);
+  }
+}
+
+/// Two grains bonded across the first cut of the grid (x, else y), pulled apart by opposite forces of 45 N
+/// (the bond holds 50 N): the bond stretches past delta_1, softens and breaks while the grains have
+/// different owners; the break step and the force history are the one-rank run's.
+TEST(ParticleExchange, BondAcrossRanksSoftensAndBreaksAsOnOneRank) {
+  const dem::RankGrid grid = grid_of_world();
+  const bool across_x = grid.columns() > 1;
+  if (!across_x && grid.rows() == 1) GTEST_SKIP() << "one box: no cut to straddle";
+  const double cut = across_x ? grid.x_cuts()[0] : grid.y_cuts()[0];
+  const double other = 0.5 * (across_x ? (grid.rows() > 1 ? grid.y_cuts()[0] : kSide)
+                                       : (grid.columns() > 1 ? grid.x_cuts()[0] : kSide));
+  dem::DemParams params = block_params();
+  params.bond->tensile_strength = 50.0;
+  auto make = [&] {
+    DemSystem s(params);
+    const double r = 0.01, half = 0.0099, pull = 45.0;
+    dem::DiscSpec a{0, cut - half, other, r, 2650.0, 0.0, 0.0, 0.0, 0.0, 0};
+    dem::DiscSpec b{1, cut + half, other, r, 2650.0, 0.0, 0.0, 0.0, 0.0, 0};
+    if (!across_x) {
+      std::swap(a.x, a.y);
+      std::swap(b.x, b.y);
+    }
+    s.particles().add(a);
+    s.particles().add(b);
+    (across_x ? s.particles().fx_ext : s.particles().fy_ext) = {-pull, pull};
+    s.create_bonds(1e-3, true);
+    return s;
+  };
+  DemSystem ref = make(), sys = make();
+  const double dt = ref.suggested_time_step(0.1);
+  dem::ParticleExchange exchange(MPI_COMM_WORLD, grid, reach_of(params, 1e-3));
+  exchange.distribute(sys);
+  long force_mismatch = 0, steps = 0;
+  bool softened = false;
+  while (ref.bond_breaks().empty() && steps < 2000) {
+    ref.step(dt);
+    sys.step(dt);
+    ++steps;
+    force_mismatch += mismatches(sys, ref);
+    if (!ref.bonds().empty()) {
+      const dem::ParticleStore& q = ref.particles();
+      const double delta = 0.02 - std::hypot(q.x[1] - q.x[0], q.y[1] - q.y[0]) - ref.bonds()[0].rest_overlap;
+      softened = softened || delta < dem::BondModel(*params.bond).delta_1();
+    }
+  }
+  ASSERT_EQ(ref.bond_breaks().size(), 1u);
+  EXPECT_TRUE(softened);
+  EXPECT_EQ(sum(force_mismatch), 0);
+  const dem::ParticleStore& q = ref.particles();
+  EXPECT_NE(grid.owner(q.x[0], q.y[0]), grid.owner(q.x[1], q.y[1]));
+  const long recorded = sum(static_cast<long>(sys.bond_breaks().size()));
+  EXPECT_EQ(recorded, 1);
+  EXPECT_EQ(sum(foreign_breaks(sys, ref)), 0);
+}
+
+/// A grain that jumps past the neighbour ranks stops the run on every rank (exit 3), never a silent loss.
+TEST(ParticleExchange, AGrainThatOutrunsTheReachStopsEveryRank) {
+  const dem::RankGrid grid = grid_of_world();
+  double dt = 0.0;
+  DemSystem sys = bonded_block(dt);
+  const double reach = reach_of(sys.params(), 1e-3);
+  int far = -1;
+  for (int r = 1; r < grid.size() && far < 0; ++r)
+    if (grid.box_distance(0, r) > reach) far = r;
+  if (far < 0) GTEST_SKIP() << "every box is within reach of every other";
+  dem::ParticleExchange exchange(MPI_COMM_WORLD, grid, reach);
+  exchange.distribute(sys);
+  // Rank 0 moves its first owned grain into the far rank's box (its centre: a point of that box).
+  int rank = 0;
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  if (rank == 0) {
+    dem::ParticleStore& p = sys.particles();
+    for (double y = 0.01; y < kSide; y += 0.01) {
+      for (double x = 0.01; x < kSide; x += 0.01) {
+        if (grid.owner(x, y) != far) continue;
+        p.x[0] = x;
+        p.y[0] = y;
+        y = kSide;
+        break;
+      }
+    }
+  }
+  EXPECT_THROW(exchange.rebuild(sys), core::UnstableError);
+}
+
+}  // namespace
