@@ -525,6 +525,10 @@ def check_paraview():
         p = subprocess.run([pvbatch, os.path.join(os.path.dirname(__file__), script),
                             os.path.join(ARGS.work, name, xmf)], capture_output=True, text=True, timeout=300)
         print(p.stdout[-3000:])
+        if "No module named 'paraview'" in p.stdout + p.stderr:
+            expect(False, "pvbatch runs, but without ParaView's Python modules: apt-get install python3-paraview")
+        if p.returncode != 0:
+            print(p.stderr[-3000:])
         expect(p.returncode == 0, what)
 
     code, _, _, _ = run(inp("channel.cfg"), "paraview", sets=["run.steps=2000", "output.interval=500"])
