@@ -24,7 +24,7 @@ foreach(np 2 3 4)
 endforeach()
 # Particles over ranks against the one-rank run, also on 1 and 8 ranks and a 1 x 4 grid.
 add_executable(mpi_dem_tests mpi/test_dem_exchange.cpp mpi/petsc_main.cpp)
-target_link_libraries(mpi_dem_tests PRIVATE bplbm_dem bplbm_parallel PkgConfig::PETSC GTest::gtest)
+target_link_libraries(mpi_dem_tests PRIVATE bplbm_run bplbm_dem bplbm_parallel PkgConfig::PETSC GTest::gtest)
 foreach(np 1 2 3 4 8)
   add_test(NAME mpi_dem_np${np} COMMAND ${BPLBM_MPIEXEC} -np ${np} $<TARGET_FILE:mpi_dem_tests>)
   set_tests_properties(mpi_dem_np${np} PROPERTIES ENVIRONMENT "${BPLBM_MPI_ENV}")

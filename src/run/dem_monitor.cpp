@@ -36,11 +36,22 @@ std::vector<double> DemMonitor::values() const {
           last_max_overlap_};
 }
 
+CheckResult particle_count_check(const dem::DemSystem& system, MPI_Comm comm, std::size_t initial,
+                                 std::int64_t removed, std::int64_t step) {
+  const auto held = static_cast<long long>(system.particles().size());
+  long long count[2] = {held, -held};
+  MPI_Allreduce(MPI_IN_PLACE, count, 2, MPI_LONG_LONG, MPI_MAX, comm);
+  if (count[0] == -count[1] && count[0] + removed == static_cast<long long>(initial)) return {};
+  return {core::format(
+              "particle count changed at step %lld: %lld .. %lld particles on the ranks + %lld removed "
+              "by the outlet, %zu at the start (no particle may vanish)",
+              static_cast<long long>(step), -count[1], count[0], static_cast<long long>(removed), initial),
+          false};
+}
+
 CheckResult DemMonitor::check(std::int64_t step) {
-  const dem::ParticleStore& p = system_.particles();
-  // Particle count: the same on every rank and as at the start (DEM-only scenes have no outlet).
-  long long count[2] = {static_cast<long long>(p.size()), -static_cast<long long>(p.size())};
-  MPI_Allreduce(MPI_IN_PLACE, count, 2, MPI_LONG_LONG, MPI_MAX, comm_);
+  // Particle count: as at the start (DEM-only scenes have no outlet).
+  CheckResult counted = particle_count_check(system_, comm_, initial_particles_, 0, step);
   // Stability guard: first non-finite particle by id, largest overlap.
   const std::int64_t first = system_.first_nonfinite_particle();
   long long bad = first < 0 ? std::numeric_limits<long long>::max() : static_cast<long long>(first);
@@ -48,13 +59,7 @@ CheckResult DemMonitor::check(std::int64_t step) {
   double overlap = system_.max_relative_overlap();
   MPI_Allreduce(MPI_IN_PLACE, &overlap, 1, MPI_DOUBLE, MPI_MAX, comm_);
   last_max_overlap_ = overlap;
-  if (count[0] != -count[1] || count[0] != static_cast<long long>(initial_particles_)) {
-    return {
-        core::format("particle count changed at step %lld: %lld .. %lld particles on the ranks, %zu at the "
-                     "start (no particle may vanish)",
-                     static_cast<long long>(step), -count[1], count[0], initial_particles_),
-        false};
-  }
+  if (!counted.failure.empty()) return counted;
   if (bad != std::numeric_limits<long long>::max()) {
     return {core::format("numerical instability at step %lld (t = %.6g s): particle %lld has a non-finite "
                          "position or velocity",

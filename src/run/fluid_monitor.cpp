@@ -127,7 +127,13 @@ std::vector<double> FluidMonitor::values() const {
 
 CheckResult FluidMonitor::check(std::int64_t step) {
   last_ = measure();
-  if (last_.bad_cell < 0) return {};
+  if (last_.bad_cell < 0) {
+    for (const auto& extra : checks_) {
+      CheckResult r = extra(step);
+      if (!r.failure.empty()) return r;
+    }
+    return {};
+  }
   const std::int64_t nx = fluid_.decomposition().nx();
   return {
       core::format("numerical instability at step %lld (t = %.6g s): cell (%lld, %lld) has density %.6g "

@@ -147,6 +147,14 @@ CoupledParticles install_particles(const Config& cfg, CoupledSetup setup, lbm::F
       log->removed += static_cast<std::int64_t>(log->last_ids.size());
       c->particles_changed();
     };
+    // The count removed so far, for the particle-count guard of a restarted run (with any analysis).
+    cp.state.push_back({"outlet",
+                        [log] {
+                          io::ArrayGroup g;
+                          g.int_scalars = {{"removed", log->removed}};
+                          return g;
+                        },
+                        [log](const io::ArrayGroup& g) { log->removed = g.int_scalar("removed"); }});
   }
   cp.state.push_back(run::dem_state_part(cp.system));
   // With coupling.cover_tolerance > 0 a grain's fractions depend on where it was when they were last

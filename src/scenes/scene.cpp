@@ -848,8 +848,19 @@ Scene build_fluid_scene(const Config& cfg, FluidSceneInput in, MPI_Comm comm) {
   plan.state.insert(plan.state.end(), plan.analysis.state.begin(), plan.analysis.state.end());
   scene.settings = in.loop;
   const bool solids = !in.obstacles.discs.empty() || in.coupled;
-  scene.monitor = std::make_unique<run::FluidMonitor>(fluid, in.units, in.loop.output_dir,
-                                                      in.loop.config_text, in.max_lattice_velocity, solids);
+  auto monitor = std::make_unique<run::FluidMonitor>(fluid, in.units, in.loop.output_dir, in.loop.config_text,
+                                                     in.max_lattice_velocity, solids);
+  if (particles) {
+    // Particles held + removed by the outlet = the count built from input (a restart restores both).
+    const std::shared_ptr<const dem::DemSystem> sys = particles->system;
+    const std::shared_ptr<const OutletLog> log = particles->outlet_log;
+    const std::size_t initial = sys->particles().size();
+    const MPI_Comm c = comm;
+    monitor->add_check([sys, log, initial, c](std::int64_t step) {
+      return run::particle_count_check(*sys, c, initial, log ? log->removed : 0, step);
+    });
+  }
+  scene.monitor = std::move(monitor);
   scene.title =
       format("process grid %d x %d", scene.decomposition->procs_x(), scene.decomposition->procs_y());
   scene.derived = std::move(in.derived);

@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <string>
 #include <vector>
 
 #include "bplbm/core/error.hpp"
@@ -17,6 +18,7 @@
 #include "bplbm/dem/dem_system.hpp"
 #include "bplbm/dem/particle_exchange.hpp"
 #include "bplbm/parallel/decomposition.hpp"
+#include "bplbm/run/monitor.hpp"
 
 namespace {
 
@@ -254,6 +256,26 @@ TEST(ParticleExchange, AGrainThatOutrunsTheReachStopsEveryRank) {
     }
   }
   EXPECT_THROW(exchange.rebuild(sys), core::UnstableError);
+}
+
+/// The particle-count guard of DEM and coupled scenes (docs/model.md §8): held + removed = initial on every
+/// rank, else exit 1 naming the step, also when only one rank lost a particle.
+TEST(ParticleCountCheck, HeldPlusRemovedMustEqualTheStart) {
+  double dt = 0.0;
+  DemSystem sys = bonded_block(dt);
+  const std::size_t initial = sys.particles().size();
+  EXPECT_TRUE(run::particle_count_check(sys, MPI_COMM_WORLD, initial, 0, 3).failure.empty());
+  sys.remove_particles({5, 6});
+  EXPECT_TRUE(run::particle_count_check(sys, MPI_COMM_WORLD, initial, 2, 4).failure.empty());
+  const run::CheckResult lost = run::particle_count_check(sys, MPI_COMM_WORLD, initial, 0, 7);
+  EXPECT_NE(lost.failure.find("particle count changed at step 7"), std::string::npos) << lost.failure;
+  EXPECT_FALSE(lost.unstable);
+  int rank = 0, size = 1;
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  MPI_Comm_size(MPI_COMM_WORLD, &size);
+  if (rank == size - 1) sys.remove_particles({7});
+  const run::CheckResult one = run::particle_count_check(sys, MPI_COMM_WORLD, initial, size > 1 ? 2 : 3, 9);
+  EXPECT_EQ(one.failure.empty(), size == 1) << one.failure;
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 #include <mpi.h>
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -31,6 +32,12 @@ struct CheckResult {
   std::string failure;
   bool unstable = false;
 };
+
+/// Collective. The particle-count guard (docs/model.md §8): the particles held (the same on every rank: the
+/// DEM is replicated) plus `removed` (by an outlet) must equal `initial`. Returns the failure (exit 1)
+/// naming the step and the counts, or an empty result.
+CheckResult particle_count_check(const dem::DemSystem& system, MPI_Comm comm, std::size_t initial,
+                                 std::int64_t removed, std::int64_t step);
 
 class Monitor {
  public:
@@ -90,6 +97,9 @@ class FluidMonitor : public Monitor {
   std::string rate(double seconds, std::int64_t steps) const override;
   std::string state_text() const override;
   void summarise(io::Summary& summary, double compute_s, std::int64_t steps) const override;
+  /// A further collective check, run after the lattice's own when that passes (the particle count of a
+  /// coupled scene).
+  void add_check(std::function<CheckResult(std::int64_t step)> check) { checks_.push_back(std::move(check)); }
 
  private:
   struct Measure {
@@ -110,6 +120,7 @@ class FluidMonitor : public Monitor {
   Measure last_;
   bool restarted_ = false;
   std::unique_ptr<io::XdmfSeries> xdmf_;
+  std::vector<std::function<CheckResult(std::int64_t)>> checks_;
 };
 
 /// The particles of a DEM-only scene (replicated on every rank): particle count (exit 1 if it changes),
