@@ -46,7 +46,8 @@ foreach(check poiseuille_trt poiseuille_bgk_order poiseuille_rr_order taylor_gre
         decomposition_bitwise restart_bitwise interrupt_resume damaged_checkpoint output_dir
         io_faults bad_sample coupled_unstable
         closed_box_mass channel_pressure bad_input xdmf stability_guard dfg
-        moving_disc_galilean dem_collision bond_tension dem_decomposition settling_disc coupled_restart
+        moving_disc_galilean dem_collision bond_tension dem_decomposition dem_decomposed settling_disc
+        coupled_restart
         dem_restart pressure_schedule disc_in_channel wellbore_small
         wellbore_restart)
   add_test(NAME regression_${check} COMMAND ${REGRESS} ${check})

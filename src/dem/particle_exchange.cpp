@@ -29,7 +29,8 @@ struct Record {
   double x, y, vx, vy, theta, omega, radius, mass, inertia, fx, fy, torque, fx_ext, fy_ext, torque_ext;
 };
 static_assert(std::is_trivially_copyable_v<Record> && std::is_trivially_copyable_v<Bond> &&
-              std::is_trivially_copyable_v<ContactPair> && std::is_trivially_copyable_v<WallContact>);
+              std::is_trivially_copyable_v<BondBreak> && std::is_trivially_copyable_v<ContactPair> &&
+              std::is_trivially_copyable_v<WallContact>);
 
 /// What a ghost refresh sends per particle.
 struct Motion {
@@ -270,7 +271,7 @@ std::vector<std::vector<char>> ParticleExchange::swap(const std::vector<std::vec
   return in;
 }
 
-void ParticleExchange::distribute(DemSystem& sys) {
+void ParticleExchange::distribute(DemSystem& sys, bool forces_valid) {
   // Every rank holds every particle: keep the owned ones (no messages), then fetch the ghosts.
   const double started = MPI_Wtime();
   const ParticleStore& p = sys.particles();
@@ -287,10 +288,10 @@ void ParticleExchange::distribute(DemSystem& sys) {
   std::vector<BondBreak> breaks;
   for (const BondBreak& b : sys.bond_breaks()) {
     const std::ptrdiff_t a = p.index_of(b.id_a);
-    if (a < 0 || owned[static_cast<std::size_t>(a)] != 0) breaks.push_back(b);
+    if (a < 0 ? rank_ == 0 : owned[static_cast<std::size_t>(a)] != 0) breaks.push_back(b);
   }
   next.breaks = std::move(breaks);
-  build_ghosts(sys, std::move(next), std::move(bonds), std::move(pairs), std::move(walls), false);
+  build_ghosts(sys, std::move(next), std::move(bonds), std::move(pairs), std::move(walls), forces_valid);
   sys.set_halo(this);
   stats_.seconds += MPI_Wtime() - started;
 }
@@ -488,6 +489,86 @@ void ParticleExchange::refresh_ghosts(DemSystem& sys) {
       p.omega[i] = m.omega;
     }
   }
+}
+
+// ----------------------------------------------------------------------------------------- gather_state
+
+namespace {
+
+/// Gathers every rank's bytes on root, in rank order (empty elsewhere).
+std::vector<char> gather_bytes(const std::vector<char>& mine, MPI_Comm comm, int root) {
+  int rank = 0, size = 0;
+  MPI_Comm_rank(comm, &rank);
+  MPI_Comm_size(comm, &size);
+  int count = static_cast<int>(mine.size());
+  std::vector<int> counts(rank == root ? static_cast<std::size_t>(size) : 0), offsets(counts.size(), 0);
+  MPI_Gather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, root, comm);
+  std::vector<char> all;
+  if (rank == root) {
+    for (std::size_t r = 1; r < counts.size(); ++r) offsets[r] = offsets[r - 1] + counts[r - 1];
+    all.resize(static_cast<std::size_t>(offsets.back() + counts.back()));
+  }
+  MPI_Gatherv(mine.data(), count, MPI_BYTE, all.data(), counts.data(), offsets.data(), MPI_BYTE, root, comm);
+  return all;
+}
+
+}  // namespace
+
+DemState gather_state(const DemSystem& sys, MPI_Comm comm, int root) {
+  const ParticleStore& p = sys.particles();
+  std::vector<char> mine;
+  std::int64_t n = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) n += p.is_ghost(i) ? 0 : 1;
+  put(mine, n);
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (!p.is_ghost(i)) put(mine, record_of(p, i));
+  // Each interaction from the rank that owns its first particle, so that it comes once.
+  auto first_owned = [&](std::int32_t a) { return !p.is_ghost(static_cast<std::size_t>(a)); };
+  std::vector<Bond> bonds;
+  for (const Bond& b : sys.bonds())
+    if (first_owned(b.a)) bonds.push_back(b);
+  std::vector<ContactPair> pairs;
+  for (const ContactPair& c : sys.contact_list().pairs())
+    if (first_owned(c.a)) pairs.push_back(c);
+  auto put_all = [&](const auto& list) {
+    put(mine, static_cast<std::int64_t>(list.size()));
+    for (const auto& e : list) put(mine, e);
+  };
+  put_all(bonds);
+  put_all(pairs);
+  put_all(sys.contact_list().wall_contacts());
+  put_all(sys.bond_breaks());
+  const std::vector<char> all = gather_bytes(mine, comm, root);
+  DemState s;
+  s.step = sys.step_count();
+  s.time = sys.time();
+  int rank = 0;
+  MPI_Comm_rank(comm, &rank);
+  if (rank != root) return s;
+  std::vector<Record> records;
+  Reader r(all);
+  while (!r.done()) {
+    const auto count = r.get<std::int64_t>();
+    for (std::int64_t k = 0; k < count; ++k) records.push_back(r.get<Record>());
+    for (const Bond& b : get_list<Bond>(r)) s.bonds.push_back(b);
+    for (const ContactPair& c : get_list<ContactPair>(r)) s.pairs.push_back(c);
+    for (const WallContact& c : get_list<WallContact>(r)) s.wall_contacts.push_back(c);
+    for (const BondBreak& b : get_list<BondBreak>(r)) s.breaks.push_back(b);
+  }
+  std::sort(records.begin(), records.end(), [](const Record& a, const Record& b) { return a.id < b.id; });
+  for (const Record& rec : records) append(s, rec, rec.flags & ~std::uint32_t{kGhost});
+  auto by_ids = [](const auto& l, const auto& r) {
+    return std::tie(l.id_a, l.id_b) < std::tie(r.id_a, r.id_b);
+  };
+  std::sort(s.bonds.begin(), s.bonds.end(), by_ids);
+  std::sort(s.pairs.begin(), s.pairs.end(), by_ids);
+  std::sort(s.wall_contacts.begin(), s.wall_contacts.end(), [](const WallContact& a, const WallContact& b) {
+    return std::tie(a.id, a.wall) < std::tie(b.id, b.wall);
+  });
+  std::stable_sort(s.breaks.begin(), s.breaks.end(), [](const BondBreak& a, const BondBreak& b) {
+    return std::tie(a.step, a.id_a, a.id_b) < std::tie(b.step, b.id_a, b.id_b);
+  });
+  return s;
 }
 
 }  // namespace bplbm::dem

@@ -8,8 +8,10 @@
 namespace bplbm::run {
 
 DemMonitor::DemMonitor(dem::DemSystem& system, MPI_Comm comm, double dt, std::string output_dir,
-                       std::string config_text, double max_overlap_ratio)
+                       std::string config_text, double max_overlap_ratio,
+                       std::shared_ptr<dem::ParticleExchange> exchange)
     : system_(system),
+      exchange_(std::move(exchange)),
       comm_(comm),
       dt_(dt),
       dir_(std::move(output_dir)),
@@ -26,21 +28,29 @@ std::vector<std::string> DemMonitor::columns() const {
 }
 
 std::vector<double> DemMonitor::values() const {
-  const dem::Energy e = system_.energy();
-  return {static_cast<double>(system_.particles().size()),
-          static_cast<double>(system_.bonds().size()),
-          static_cast<double>(system_.bond_breaks().size()),
-          static_cast<double>(system_.active_contacts()),
+  const dem::Energy e = view().energy();
+  return {static_cast<double>(view().particles().size()),
+          static_cast<double>(view().bonds().size()),
+          static_cast<double>(view().bond_breaks().size()),
+          static_cast<double>(view().active_contacts()),
           e.kinetic(),
           e.elastic(),
           last_max_overlap_};
 }
 
 CheckResult particle_count_check(const dem::DemSystem& system, MPI_Comm comm, std::size_t initial,
-                                 std::int64_t removed, std::int64_t step) {
-  const auto held = static_cast<long long>(system.particles().size());
+                                 std::int64_t removed, std::int64_t step, bool decomposed) {
+  const dem::ParticleStore& p = system.particles();
+  long long held = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) held += p.is_ghost(i) ? 0 : 1;
   long long count[2] = {held, -held};
-  MPI_Allreduce(MPI_IN_PLACE, count, 2, MPI_LONG_LONG, MPI_MAX, comm);
+  if (decomposed) {
+    MPI_Allreduce(MPI_IN_PLACE, &held, 1, MPI_LONG_LONG, MPI_SUM, comm);
+    count[0] = held;
+    count[1] = -held;
+  } else {
+    MPI_Allreduce(MPI_IN_PLACE, count, 2, MPI_LONG_LONG, MPI_MAX, comm);
+  }
   if (count[0] == -count[1] && count[0] + removed == static_cast<long long>(initial)) return {};
   return {core::format(
               "particle count changed at step %lld: %lld .. %lld particles on the ranks + %lld removed "
@@ -49,9 +59,20 @@ CheckResult particle_count_check(const dem::DemSystem& system, MPI_Comm comm, st
           false};
 }
 
+void DemMonitor::gather() {
+  if (!exchange_) return;
+  dem::DemState all = dem::gather_state(system_, comm_);
+  if (!core::is_root()) return;
+  view_ = std::make_unique<dem::DemSystem>(system_.params());
+  for (const dem::Wall& w : system_.walls()) view_->add_wall(w);
+  view_->restore(all, true);
+}
+
 CheckResult DemMonitor::check(std::int64_t step) {
+  gather();
   // Particle count: as at the start (DEM-only scenes have no outlet).
-  CheckResult counted = particle_count_check(system_, comm_, initial_particles_, 0, step);
+  CheckResult counted =
+      particle_count_check(system_, comm_, initial_particles_, 0, step, exchange_ != nullptr);
   // Stability guard: first non-finite particle by id, largest overlap.
   const std::int64_t first = system_.first_nonfinite_particle();
   long long bad = first < 0 ? std::numeric_limits<long long>::max() : static_cast<long long>(first);
@@ -77,21 +98,31 @@ CheckResult DemMonitor::check(std::int64_t step) {
 }
 
 void DemMonitor::write(std::int64_t step, bool failed, bool unstable) {
-  if (!failed || unstable) output_.write(system_, step, system_.time());
-  if (failed) output_.write_breaks(system_);
+  gather();
+  if (!failed || unstable) output_.write(view(), step, system_.time());
+  if (failed) output_.write_breaks(view());
 }
 
 void DemMonitor::begin() {
-  output_.write_breaks(system_);  // header only, so the file exists even without breaks
+  gather();
+  output_.write_breaks(view());  // header only, so the file exists even without breaks
+}
+
+void DemMonitor::finish() {
+  gather();
+  output_.write_breaks(view());
 }
 
 void DemMonitor::write_checkpoint(const std::string& path, const io::CheckpointHeader& header,
                                   const std::vector<std::pair<std::string, io::ArrayGroup>>& groups) {
-  // Every rank holds the same state; rank 0 writes it and tells the others how it went.
+  // Every rank holds the same state (or rank 0 the gathered one); rank 0 writes it and tells the others how
+  // it went.
+  gather();
   std::string message;
   if (core::is_root()) {
     try {
-      std::vector<std::pair<std::string, io::ArrayGroup>> all = {{"dem", dem_state_group(system_.state())}};
+      const dem::DemState state = view_ ? view_->state() : system_.state();
+      std::vector<std::pair<std::string, io::ArrayGroup>> all = {{"dem", dem_state_group(state)}};
       all.insert(all.end(), groups.begin(), groups.end());
       io::write_replicated_checkpoint(path, header, all);
     } catch (const core::IoError& e) {
@@ -110,27 +141,27 @@ void DemMonitor::read_restart(const std::string& path, const io::CheckpointHeade
   }
   if (system_.step_count() != header.step)
     throw core::IoError(group.where + ": DEM step differs from the checkpoint's step attribute");
+  if (exchange_) exchange_->distribute(system_, true);
   output_.continue_after_restart(system_.time());
 }
 
 std::string DemMonitor::rate(double seconds, std::int64_t steps) const {
-  const double n = static_cast<double>(system_.particles().size());
+  const double n = static_cast<double>(view().particles().size());
   const double done = static_cast<double>(steps);
   return core::format("%.1f ns/particle-step", done > 0.0 && n > 0.0 ? seconds / (done * n) * 1e9 : 0.0);
 }
 
 std::string DemMonitor::state_text() const {
-  return core::format("broken bonds %zu  max overlap %.3g r", system_.bond_breaks().size(),
-                      last_max_overlap_);
+  return core::format("broken bonds %zu  max overlap %.3g r", view().bond_breaks().size(), last_max_overlap_);
 }
 
 void DemMonitor::summarise(io::Summary& summary, double compute_s, std::int64_t steps) const {
-  const dem::ParticleStore& p = system_.particles();
+  const dem::ParticleStore& p = view().particles();
   std::size_t tension = 0;
-  for (const dem::BondBreak& b : system_.bond_breaks())
+  for (const dem::BondBreak& b : view().bond_breaks())
     tension += b.mode == dem::BondBreakMode::kTension ? 1 : 0;
   summary.set("scene_type", "dem");
-  summary.set("dem_parallel", "replicated");
+  summary.set("dem_parallel", exchange_ ? "decomposed" : "replicated");
   summary.set("cells", std::int64_t{0});
   summary.set("particles", p.size());
   summary.set("dt_s", dt_);
@@ -141,13 +172,13 @@ void DemMonitor::summarise(io::Summary& summary, double compute_s, std::int64_t 
                   ? compute_s / (static_cast<double>(steps) * static_cast<double>(p.size())) * 1e9
                   : 0.0);
   summary.set("bonds_initial", initial_bonds_);
-  summary.set("bonds", system_.bonds().size());
-  summary.set("broken_bonds", system_.bond_breaks().size());
+  summary.set("bonds", view().bonds().size());
+  summary.set("broken_bonds", view().bond_breaks().size());
   summary.set("broken_bonds_tension", tension);
-  summary.set("broken_bonds_shear", system_.bond_breaks().size() - tension);
-  summary.set("active_contacts", system_.active_contacts());
+  summary.set("broken_bonds_shear", view().bond_breaks().size() - tension);
+  summary.set("active_contacts", view().active_contacts());
   summary.set("max_overlap_ratio", last_max_overlap_);
-  summary.set("kinetic_energy_j", system_.energy().kinetic());
+  summary.set("kinetic_energy_j", view().energy().kinetic());
 }
 
 }  // namespace bplbm::run

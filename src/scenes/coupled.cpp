@@ -71,6 +71,8 @@ CoupledSetup read_coupled(const Config& cfg, const core::Units& units, double ta
   double smallest = p.max_radius();
   // Centres inside; a disc may press on a side (a packing made to touch its box) by up to the overlap the
   // stability guard allows.
+  if (cfg.string("dem.parallel") != "replicated")
+    cfg.fail("dem.parallel", "coupled scenes run the DEM replicated so far (decomposed: DEM-only scenes)");
   const double allowed = cfg.real("dem.max_overlap");
   const char* key = cfg.string("particles.generator") == "list" ? "particles.x" : "particles.generator";
   for (std::size_t i = 0; i < p.size(); ++i) {

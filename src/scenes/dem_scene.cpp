@@ -14,9 +14,11 @@
 #include "bplbm/core/error.hpp"
 #include "bplbm/core/log.hpp"
 #include "bplbm/dem/packing.hpp"
+#include "bplbm/dem/particle_exchange.hpp"
 #include "bplbm/dem/preparation.hpp"
 #include "bplbm/io/array_group.hpp"
 #include "bplbm/io/checkpoint.hpp"
+#include "bplbm/parallel/decomposition.hpp"
 #include "bplbm/run/dem_state_io.hpp"
 #include "bplbm/run/time_step.hpp"
 #include "bplbm/scenes/schema.hpp"
@@ -532,6 +534,40 @@ void report_system(const Config& cfg, const dem::DemParams& params, const DiscIn
         format("DEM time step is %.3g of the critical step (> 0.2)", ts.dt / ts.dt_critical));
 }
 
+/// The exchange that spreads `sys` over the ranks of `comm` (dem.parallel = "decomposed"): boxes of a DMDA
+/// over a grid of about 64 cells along the longer side of the walls' box (or of the particles' extent), which
+/// honours -da_processors_x/y; the ghost reach is 2 r_max + skin + the longest a bond gets before it breaks.
+std::shared_ptr<dem::ParticleExchange> spread_particles(const dem::DemSystem& sys, MPI_Comm comm) {
+  const dem::ParticleStore& p = sys.particles();
+  double x0 = std::numeric_limits<double>::infinity(), y0 = x0, x1 = -x0, y1 = -x0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    x0 = std::min(x0, p.x[i] - p.radius[i]);
+    y0 = std::min(y0, p.y[i] - p.radius[i]);
+    x1 = std::max(x1, p.x[i] + p.radius[i]);
+    y1 = std::max(y1, p.y[i] + p.radius[i]);
+  }
+  for (const dem::Wall& w : sys.walls()) {
+    if (w.kind != dem::Wall::Kind::kLine) continue;
+    if (w.normal.x > 0.5) x0 = std::min(x0, w.p0.x);
+    if (w.normal.x < -0.5) x1 = std::max(x1, w.p0.x);
+    if (w.normal.y > 0.5) y0 = std::min(y0, w.p0.y);
+    if (w.normal.y < -0.5) y1 = std::max(y1, w.p0.y);
+  }
+  const double h = std::max(x1 - x0, y1 - y0) / 64.0;
+  const auto nx = static_cast<std::int64_t>(std::ceil((x1 - x0) / h));
+  const auto ny = static_cast<std::int64_t>(std::ceil((y1 - y0) / h));
+  const parallel::Decomposition boxes(comm, std::max<std::int64_t>(nx, 1), std::max<std::int64_t>(ny, 1),
+                                      false, false);
+  double bond_reach = 0.0;
+  if (sys.params().bond) {
+    const double delta_2 = std::abs(dem::BondModel(*sys.params().bond).delta_2());
+    for (const dem::Bond& b : sys.bonds()) bond_reach = std::max(bond_reach, delta_2 - b.rest_overlap);
+  }
+  const double reach = 2.0 * p.max_radius() + sys.params().skin + bond_reach;
+  return std::make_shared<dem::ParticleExchange>(comm, dem::RankGrid::from_decomposition(boxes, x0, y0, h),
+                                                 reach);
+}
+
 }  // namespace
 
 void write_prepared_sample(const DemSystemBuild& build, MPI_Comm comm) {
@@ -616,6 +652,12 @@ Scene build_dem_scene(const Config& cfg, MPI_Comm comm) {
                                   "dem-collision and bond-tension");
   }
 
+  const bool decomposed = cfg.string("dem.parallel") == "decomposed";
+  if (decomposed && analysis != "none")
+    cfg.fail("dem.parallel", "the " + analysis +
+                                 " analysis reads its grains on every rank: dem.parallel = "
+                                 "\"replicated\" (decomposed runs take analysis.type = \"none\")");
+
   cfg.check_all_used();
   rs.config_text = cfg.resolved();
 
@@ -625,9 +667,21 @@ Scene build_dem_scene(const Config& cfg, MPI_Comm comm) {
   pieces.dem_control = built.control;
   pieces.track = scene.plan.analysis.track;
   scene.plan.step = run::time_step(pieces);
+  std::shared_ptr<dem::ParticleExchange> exchange;
+  std::string mode = "replicated (every rank integrates all particles; rank 0 writes)";
+  if (decomposed) {
+    exchange = spread_particles(sys, comm);
+    const dem::RankGrid& g = exchange->grid();
+    mode = format(
+        "decomposed over a %d x %d grid of boxes (owner of the centre, ghosts within %.4g m; "
+        "rank 0 gathers for output)",
+        g.columns(), g.rows(), exchange->reach());
+  }
+  // The monitor counts the particles before they are spread.
   scene.monitor =
-      std::make_unique<run::DemMonitor>(sys, comm, dt, rs.output_dir, rs.config_text, max_overlap);
-  scene.title = "DEM scene (replicated on every rank)";
+      std::make_unique<run::DemMonitor>(sys, comm, dt, rs.output_dir, rs.config_text, max_overlap, exchange);
+  if (exchange) exchange->distribute(sys, false);
+  scene.title = decomposed ? "DEM scene (decomposed)" : "DEM scene (replicated on every rank)";
 
   // Derived quantities and warnings.
   scene.derived = std::move(built.derived);
@@ -635,7 +689,7 @@ Scene build_dem_scene(const Config& cfg, MPI_Comm comm) {
   auto& d = scene.derived;
   d.push_back(format("end step = %lld (t = %.6g s)", static_cast<long long>(rs.end_step),
                      static_cast<double>(rs.end_step) * dt));
-  d.push_back("DEM parallel mode: replicated (every rank integrates all particles; rank 0 writes)");
+  d.push_back("DEM parallel mode: " + mode);
   return scene;
 }
 

@@ -539,6 +539,12 @@ void add_dem_keys(core::Schema& s) {
   s.add(real("dem.max_overlap", "-",
              "stability guard: largest overlap / smaller radius before exit 3 (docs/model.md §8)", "0.3", 0,
              1, true));
+  s.add(choice(
+      "dem.parallel",
+      "DEM-only scenes: replicated (every rank integrates every grain) or decomposed (the rank whose "
+      "box holds a grain's centre owns it, with ghosts; bitwise the same particles; docs/model.md §9). "
+      "Coupled scenes are replicated",
+      "\"replicated\"", {"replicated", "decomposed"}));
 
   // [walls]
   s.add(real_list("walls.box", "m",

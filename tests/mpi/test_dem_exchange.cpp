@@ -160,6 +160,24 @@ TEST(ParticleExchange, BondedBlockIsBitwiseTheOneRankRun) {
   EXPECT_EQ(breaks, static_cast<long>(ref.bond_breaks().size()));
   EXPECT_GT(breaks, 20);
   EXPECT_EQ(sum(foreign_breaks(sys, ref)), 0);
+  // Gathered, the state is the one-rank run's, in the same order (what outputs and checkpoints are made of).
+  const dem::DemState all = dem::gather_state(sys, MPI_COMM_WORLD);
+  int me = 0;
+  MPI_Comm_rank(MPI_COMM_WORLD, &me);
+  if (me == 0) {
+    const dem::DemState one = ref.state();
+    EXPECT_EQ(all.id, one.id);
+    EXPECT_EQ(std::memcmp(all.x.data(), one.x.data(), one.x.size() * sizeof(double)), 0);
+    EXPECT_EQ(std::memcmp(all.fx.data(), one.fx.data(), one.fx.size() * sizeof(double)), 0);
+    EXPECT_EQ(all.bonds.size(), one.bonds.size());
+    ASSERT_EQ(all.breaks.size(), one.breaks.size());
+    for (std::size_t k = 0; k < one.breaks.size(); ++k) {
+      EXPECT_EQ(all.breaks[k].step, one.breaks[k].step);
+      EXPECT_EQ(all.breaks[k].id_a, one.breaks[k].id_a);
+      EXPECT_EQ(all.breaks[k].id_b, one.breaks[k].id_b);
+    }
+    EXPECT_EQ(all.pairs.size(), one.pairs.size());
+  }
   EXPECT_GT(exchange.stats().reneighbours, 1);
   int size = 1, rank = 0;
   MPI_Comm_size(MPI_COMM_WORLD, &size);

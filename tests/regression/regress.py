@@ -782,6 +782,48 @@ def check_dem_decomposition():
     expect(p.returncode == 0, "tools/check-xdmf passes on particles.xmf")
 
 
+def check_dem_decomposed():
+    """bench-dem.cfg for 500 steps with dem.parallel = "decomposed" on 2, 3, 4 ranks and a 1 x 4 grid:
+    every particle file, series.csv and bond_breaks.csv bitwise those of the replicated 1-rank run; and a
+    checkpoint of 2 ranks at step 250 continued on 3 ranks ends bitwise the same (docs/model.md §9)."""
+    sets = ["run.steps=500", "output.interval=250", "run.check_interval=250"]
+
+    def files(name):
+        d = os.path.join(ARGS.work, name)
+        out = {}
+        for f in sorted(os.listdir(d)):
+            if f.startswith("particles-") and f.endswith(".h5"):
+                with h5py.File(os.path.join(d, f), "r") as h:
+                    out[f] = {k: np.array(h[k]).tobytes() for k in h.keys() if isinstance(h[k], h5py.Dataset)}
+            elif f in ("series.csv", "bond_breaks.csv"):
+                with open(os.path.join(d, f)) as t:
+                    out[f] = t.read()
+        return out
+
+    code, s, _, _ = run(inp("bench-dem.cfg"), "dem-dec-ref", ranks=1, sets=sets)
+    expect(code == 0 and s["dem_parallel"] == "replicated", "the replicated 1-rank run exits 0")
+    ref = files("dem-dec-ref")
+    expect(s["broken_bonds"] > 0, f"bonds break ({s['broken_bonds']} of {s['bonds_initial']})")
+    for ranks, extra, label in ((2, (), "2 ranks"), (3, (), "3 ranks"), (4, (), "4 ranks"),
+                                (4, ("-da_processors_x", "1", "-da_processors_y", "4"), "a 1 x 4 grid")):
+        name = f"dem-dec-{label.replace(' ', '')}"
+        code, s, _, _ = run(inp("bench-dem.cfg"), name, ranks=ranks, sets=sets + ["dem.parallel=decomposed"],
+                            extra=extra)
+        expect(code == 0 and s["dem_parallel"] == "decomposed" and s["particles"] == 3591,
+               f"decomposed on {label} exits 0 with 3591 particles")
+        got = files(name)
+        expect(got.keys() == ref.keys() and all(got[k] == ref[k] for k in ref),
+               f"{label}: {len(ref)} particle files, series.csv and bond_breaks.csv bitwise the 1-rank run's")
+    cp = sets + ["dem.parallel=decomposed", "output.checkpoint_interval=250"]
+    code, _, _, _ = run(inp("bench-dem.cfg"), "dem-dec-restart", ranks=2, sets=["run.steps=250"] + cp[1:])
+    expect(code == 0, "2 ranks to step 250 with a checkpoint exit 0")
+    code, _, _, _ = run(inp("bench-dem.cfg"), "dem-dec-restart", ranks=3, sets=cp, extra=["--restart", "latest"],
+                        fresh=False)
+    got = files("dem-dec-restart")
+    expect(code == 0 and got.keys() == ref.keys() and all(got[k] == ref[k] for k in ref),
+           "continued on 3 ranks: every particle file, series.csv and bond_breaks.csv bitwise the 1-rank run's")
+
+
 BAD_CASES = [
     # (name, file content (None: the good input, MISSING: no file), extra args, expected exit code, expected text).
     # Later --set values win, so a bad output.dir here replaces the harmless one run_bad() passes first.

@@ -75,10 +75,12 @@ class ParticleExchange final : public Halo {
   /// collective; throws std::invalid_argument if the grid does not match the communicator.
   ParticleExchange(MPI_Comm comm, RankGrid grid, double reach);
 
-  /// Collective. From a system that holds every particle on every rank (as built from input): keeps what
-  /// this rank owns and its ghosts, the bonds and contacts of owned particles, and the bond failures whose
-  /// first particle is owned. Attaches itself as the system's halo.
-  void distribute(DemSystem& sys);
+  /// Collective. From a system that holds every particle on every rank (as built from input or read from a
+  /// checkpoint): keeps what this rank owns and its ghosts, the bonds and contacts of owned particles, and
+  /// the bond failures whose first particle is owned (rank 0 keeps those of particles gone). Attaches itself
+  /// as the system's halo. `forces_valid`: the system's forces are those of the end of its last step (a
+  /// checkpoint's), which the next step's first kick uses.
+  void distribute(DemSystem& sys, bool forces_valid = false);
   /// Collective, each step after the drift (DemSystem::step): migrates and rebuilds the ghosts if some rank's
   /// contact list is stale, else refreshes the ghosts. Throws core::UnstableError on every rank if a particle
   /// left for a rank that is not a neighbour, or a bond's partner is beyond the reach.
@@ -120,5 +122,11 @@ class ParticleExchange final : public Halo {
   std::vector<std::vector<char>> send_buffers_, recv_buffers_;
   ExchangeStats stats_;
 };
+
+/// Collective: the whole state of a system spread by a ParticleExchange, on `root` (empty elsewhere), as a
+/// one-rank run holds it: owned particles in id order, every bond, listed pair and wall contact once (in id
+/// order), the failures in the order they happened (by step, then by ids). Particle outputs, series and
+/// checkpoints are made from it.
+DemState gather_state(const DemSystem& sys, MPI_Comm comm, int root = 0);
 
 }  // namespace bplbm::dem

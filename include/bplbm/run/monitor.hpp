@@ -17,6 +17,7 @@
 #include "bplbm/core/error.hpp"
 #include "bplbm/core/units.hpp"
 #include "bplbm/dem/dem_system.hpp"
+#include "bplbm/dem/particle_exchange.hpp"
 #include "bplbm/io/array_group.hpp"
 #include "bplbm/io/checkpoint.hpp"
 #include "bplbm/io/summary.hpp"
@@ -33,11 +34,12 @@ struct CheckResult {
   bool unstable = false;
 };
 
-/// Collective. The particle-count guard (docs/model.md §8): the particles held (the same on every rank: the
-/// DEM is replicated) plus `removed` (by an outlet) must equal `initial`. Returns the failure (exit 1)
-/// naming the step and the counts, or an empty result.
+/// Collective. The particle-count guard (docs/model.md §8): the particles held (the same on every rank where
+/// the DEM is replicated; the owned ones summed over the ranks where it is `decomposed`) plus `removed` (by
+/// an outlet) must equal `initial`. Returns the failure (exit 1) naming the step and the counts, or an
+/// empty result.
 CheckResult particle_count_check(const dem::DemSystem& system, MPI_Comm comm, std::size_t initial,
-                                 std::int64_t removed, std::int64_t step);
+                                 std::int64_t removed, std::int64_t step, bool decomposed = false);
 
 class Monitor {
  public:
@@ -123,13 +125,17 @@ class FluidMonitor : public Monitor {
   std::vector<std::function<CheckResult(std::int64_t)>> checks_;
 };
 
-/// The particles of a DEM-only scene (replicated on every rank): particle count (exit 1 if it changes),
-/// non-finite state and largest overlap (exit 3), particles-STEP.h5 + particles.xmf and bond_breaks.csv,
-/// the DEM state in the checkpoints (group "dem").
+/// The particles of a DEM-only scene: particle count (exit 1 if it changes), non-finite state and largest
+/// overlap (exit 3), particles-STEP.h5 + particles.xmf and bond_breaks.csv, the DEM state in the checkpoints
+/// (group "dem"). The DEM is replicated on every rank, or spread by `exchange` (dem/particle_exchange.hpp):
+/// then every check, output and checkpoint gathers the whole state on rank 0 first (dem::gather_state), so
+/// that series, files and checkpoints are those of a one-rank run, and a restart reads the checkpoint on
+/// every rank and spreads it again (on any rank count).
 class DemMonitor : public Monitor {
  public:
   DemMonitor(dem::DemSystem& system, MPI_Comm comm, double dt, std::string output_dir,
-             std::string config_text, double max_overlap_ratio);
+             std::string config_text, double max_overlap_ratio,
+             std::shared_ptr<dem::ParticleExchange> exchange = nullptr);
   MPI_Comm comm() const override { return comm_; }
   double time_s(std::int64_t) const override { return system_.time(); }
   std::pair<std::int64_t, std::int64_t> lattice() const override { return {0, 0}; }
@@ -137,9 +143,9 @@ class DemMonitor : public Monitor {
   std::vector<double> values() const override;
   CheckResult check(std::int64_t step) override;
   void write(std::int64_t step, bool failed, bool unstable) override;
-  void after_check() override { output_.write_breaks(system_); }
+  void after_check() override { output_.write_breaks(view()); }
   void begin() override;
-  void finish() override { output_.write_breaks(system_); }
+  void finish() override;
   void write_checkpoint(const std::string& path, const io::CheckpointHeader& header,
                         const std::vector<std::pair<std::string, io::ArrayGroup>>& groups) override;
   void read_restart(const std::string& path, const io::CheckpointHeader& header) override;
@@ -148,7 +154,14 @@ class DemMonitor : public Monitor {
   void summarise(io::Summary& summary, double compute_s, std::int64_t steps) const override;
 
  private:
+  /// What outputs and series are made of: the system, or (decomposed, on rank 0) its gathered state.
+  const dem::DemSystem& view() const { return view_ ? *view_ : system_; }
+  /// Collective where decomposed: gathers the whole state into view_ on rank 0.
+  void gather();
+
   dem::DemSystem& system_;
+  std::shared_ptr<dem::ParticleExchange> exchange_;
+  std::unique_ptr<dem::DemSystem> view_;
   MPI_Comm comm_;
   double dt_;
   std::string dir_, config_text_;

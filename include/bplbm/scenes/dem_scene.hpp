@@ -1,6 +1,7 @@
 // Builds a DEM-only scene (scene.type = "dem") from a validated configuration: particles (from a list or
 // the hex-lattice generator), walls, contact and bond laws, time step, run settings and the scene's
-// analysis. The DEM is replicated on every rank (see run/monitor.hpp).
+// analysis. The DEM is replicated on every rank, or spread over them by owner of the centre with ghosts
+// (dem.parallel = "decomposed"; dem/particle_exchange.hpp, run/monitor.hpp).
 #pragma once
 
 #include <mpi.h>
@@ -44,7 +45,8 @@ void write_prepared_sample(const DemSystemBuild& build, MPI_Comm comm);
 DemSystemBuild build_dem_system(const core::Config& config, const std::vector<dem::Wall>* walls,
                                 double fluid_density);
 
-/// Collective (every rank builds the same scene). Reads every key a DEM scene needs, throwing
+/// Collective (every rank builds the same scene, then spreads it where decomposed). Reads every key a DEM
+/// scene needs, throwing
 /// core::InputError with file, line and key; rejects given keys without effect (fluid keys among them).
 Scene build_dem_scene(const core::Config& config, MPI_Comm comm);
 
