@@ -456,7 +456,14 @@ void ParticleExchange::build_ghosts(DemSystem& sys, DemState next, std::vector<B
   next.wall_contacts = std::move(walls);
   next.step = sys.step_count();
   next.time = sys.time();
-  sys.restore(next, forces_valid);
+  std::string refused;
+  try {
+    sys.restore(next, forces_valid);
+  } catch (const std::invalid_argument& e) {  // a bug, not an input: still every rank stops together
+    refused =
+        core::format("DEM: rank %d could not take its particles after the exchange: %s", rank_, e.what());
+  }
+  agree(refused);
 }
 
 void ParticleExchange::refresh_ghosts(DemSystem& sys) {
