@@ -297,8 +297,9 @@ void ParticleExchange::distribute(DemSystem& sys, bool forces_valid) {
 }
 
 void ParticleExchange::update(DemSystem& sys) {
-  const double started = MPI_Wtime();
   ++stats_.updates;
+  if (grid_.size() == 1) return;  // one rank: nothing to exchange, every particle stays owned
+  const double started = MPI_Wtime();
   int stale = sys.neighbours_stale() ? 1 : 0;
   MPI_Allreduce(MPI_IN_PLACE, &stale, 1, MPI_INT, MPI_LOR, comm_);
   if (stale != 0) {

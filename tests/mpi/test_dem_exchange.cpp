@@ -178,10 +178,12 @@ TEST(ParticleExchange, BondedBlockIsBitwiseTheOneRankRun) {
     }
     EXPECT_EQ(all.pairs.size(), one.pairs.size());
   }
-  EXPECT_GT(exchange.stats().reneighbours, 1);
   int size = 1, rank = 0;
   MPI_Comm_size(MPI_COMM_WORLD, &size);
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  if (size > 1) {
+    EXPECT_GT(exchange.stats().reneighbours, 1);  // one rank has nothing to exchange
+  }
   const long migrated = sum(static_cast<long>(exchange.stats().migrated));
   if (rank == 0)
     std::printf(

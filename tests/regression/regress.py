@@ -515,7 +515,8 @@ def check_xdmf():
 
 def check_paraview():
     """ParaView (pvbatch, if installed) opens the XDMF index: all outputs and arrays, grid in the x-y plane;
-    and a DEM run's particles.xmf: grains as vertices, bonds as lines, with their arrays."""
+    and a DEM run's particles.xmf, written by 1 rank and by 2 and 4 ranks of a decomposed DEM: grains as
+    vertices, bonds as lines, with their arrays."""
     pvbatch = shutil.which("pvbatch") or shutil.which("pvbatch3.11")
     if pvbatch is None:
         print("pvbatch not found: skipped (apt-get install paraview python3-paraview)")
@@ -539,6 +540,14 @@ def check_paraview():
     expect(code == 0, "bench-dem with outputs exits 0")
     opens("paraview_particles.py", "paraview-dem", "particles.xmf",
           "ParaView reads the particles (vertices) and bonds (lines) of every DEM output")
+    for ranks in (2, 4):
+        name = f"paraview-dem-{ranks}"
+        code, _, _, _ = run(inp("bench-dem.cfg"), name, ranks=ranks,
+                            sets=["run.steps=20", "output.interval=10", "particles.relax_steps=200",
+                                  "dem.parallel=decomposed"])
+        expect(code == 0, f"bench-dem decomposed on {ranks} ranks with outputs exits 0")
+        opens("paraview_particles.py", name, "particles.xmf",
+              f"ParaView reads the particles and bonds written by {ranks} ranks (decomposed DEM)")
 
 
 def check_dfg():
