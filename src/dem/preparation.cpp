@@ -23,8 +23,14 @@ PreparationReport prepare_sample(DemSystem& sys, const PreparationParams& prm) {
 
   // Consolidation: the radii follow the stress error, by at most kMaxGrowthPerStep per step.
   // The contact list is kept while the largest radius has changed by less than an eighth of the skin.
+  std::int64_t done = 0;  // steps so far, over all phases
+  auto poll = [&] {
+    if (prm.poll && done % PreparationParams::kPollInterval == 0) prm.poll(done);
+    ++done;
+  };
   double changed = 0.0;
   for (std::int64_t k = 0; k < prm.consolidation_steps; ++k) {
+    poll();
     sys.update_neighbours();
     const double error = (prm.confining_stress - sys.mean_stress(prm.area)) / prm.confining_stress;
     const double factor = 1.0 + PreparationParams::kMaxGrowthPerStep * std::clamp(error, -1.0, 1.0);
@@ -54,11 +60,15 @@ PreparationReport prepare_sample(DemSystem& sys, const PreparationParams& prm) {
   const double rate = prm.shrink_steps > 0 ? -r0 / (static_cast<double>(prm.shrink_steps) * prm.dt) : 0.0;
   for (std::int64_t k = 0; k < prm.shrink_steps; ++k) {
     const double r = r0 * static_cast<double>(prm.shrink_steps - k) / static_cast<double>(prm.shrink_steps);
+    poll();
     sys.set_wall(prm.cavity_wall, Wall::circle(c.p0, r, rate));
     sys.step(prm.dt);
   }
   sys.set_wall(prm.cavity_wall, Wall::circle(c.p0, 0.0));
-  for (std::int64_t k = 0; k < prm.settle_steps; ++k) sys.step(prm.dt);
+  for (std::int64_t k = 0; k < prm.settle_steps; ++k) {
+    poll();
+    sys.step(prm.dt);
+  }
   check_finite();
   sys.update_neighbours();
   rep.bonds_broken = sys.bond_breaks().size() - breaks0;

@@ -209,7 +209,9 @@ void write_failure_summary(const std::string& dir, bool ours, int exit_code, con
   if (!fs::is_directory(dir, ec)) return;
   if (!ours && fs::exists(dir + "/" + kLockFile, ec)) return;  // another run's directory: not ours to write
   io::Summary summary;
-  summary.set("status", exit_code == static_cast<int>(core::ExitCode::kIoFailure) ? "io_error" : "error");
+  summary.set("status", exit_code == static_cast<int>(core::ExitCode::kIoFailure)     ? "io_error"
+                        : exit_code == static_cast<int>(core::ExitCode::kInterrupted) ? "interrupted"
+                                                                                      : "error");
   summary.set("exit_code", static_cast<std::int64_t>(exit_code));
   summary.set("message", message);
   for (const auto& [key, value] : provenance.entries) summary.set(key, value);

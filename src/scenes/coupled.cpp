@@ -19,7 +19,7 @@ using core::Config;
 using core::format;
 
 CoupledSetup read_coupled(const Config& cfg, const core::Units& units, double tau, double length_x,
-                          double length_y, const lbm::SideSpecs& sides) {
+                          double length_y, const lbm::SideSpecs& sides, MPI_Comm comm) {
   CoupledSetup s;
   // The DEM's walls: a box on the lattice's sides (all four: moving discs cross no periodic side), or
   // walls.box inside the domain; the outlet side has a gap along its open segment.
@@ -65,7 +65,7 @@ CoupledSetup read_coupled(const Config& cfg, const core::Units& units, double ta
                "particle within 1.5 cells of it (hydraulic radius) is removed",
                outlet.c_str(), g0, g1));
   }
-  s.dem = build_dem_system(cfg, &walls, cfg.real("fluid.density"));
+  s.dem = build_dem_system(cfg, &walls, cfg.real("fluid.density"), comm);
   const dem::ParticleStore& p = s.dem.system->particles();
   const double ratio = cfg.real("coupling.hydraulic_radius_ratio");
   double smallest = p.max_radius();

@@ -13,6 +13,7 @@
 #include "bplbm/analysis/dem.hpp"
 #include "bplbm/core/error.hpp"
 #include "bplbm/core/log.hpp"
+#include "bplbm/core/stop_request.hpp"
 #include "bplbm/dem/packing.hpp"
 #include "bplbm/dem/particle_exchange.hpp"
 #include "bplbm/dem/preparation.hpp"
@@ -86,7 +87,8 @@ double area_outside_circle(double x0, double y0, double x1, double y1, double cx
 /// preparation's damping and the cavity constraint is consolidated, bonded, released and settled; `sys`
 /// then takes its particles, bonds and contact histories, and starts at t = 0 with no breaks recorded.
 void prepare_in_place(const Config& cfg, const dem::DemParams& params, const std::vector<dem::Wall>& walls,
-                      const dem::HexPackingParams& hex, double dt, dem::DemSystem& sys, DemSystemBuild& out) {
+                      const dem::HexPackingParams& hex, double dt, dem::DemSystem& sys, DemSystemBuild& out,
+                      MPI_Comm comm) {
   dem::DemParams prep_params = params;
   prep_params.motion.damping = cfg.real("preparation.damping");
   prep_params.motion.gravity = {};
@@ -124,9 +126,22 @@ void prepare_in_place(const Config& cfg, const dem::DemParams& params, const std
   pp.bond_after_settling = cfg.string("preparation.bond_after") == "settling";
   pp.cavity_wall = walls.size();
   pp.dt = dt;
+  // A signal stops the preparation on every rank together (it is replicated: every rank polls at the same
+  // steps), with exit 5 and no checkpoint: mpirun's grace time is far shorter than a full preparation.
+  pp.poll = [comm](std::int64_t step) {
+    int signal = core::stop_signal();
+    MPI_Allreduce(MPI_IN_PLACE, &signal, 1, MPI_INT, MPI_MAX, comm);
+    if (signal != 0)
+      throw core::InterruptedError(format(
+          "%s during the sample preparation (step %lld): stopped before the run's first step, without a "
+          "checkpoint (a new run prepares the sample again)",
+          core::signal_name(signal), static_cast<long long>(step)));
+  };
   dem::PreparationReport rep;
   try {
     rep = dem::prepare_sample(prep, pp);
+  } catch (const core::Error&) {
+    throw;
   } catch (const std::runtime_error& e) {
     throw core::Error(core::ExitCode::kUnstable, cfg.filename() + ": preparation.type: " + e.what());
   }
@@ -462,7 +477,7 @@ Relaxation relax_lattice(const dem::DemParams& params, const std::vector<dem::Wa
 /// then the preparation or the bonding. Throws core::InputError where the DEM rejects the input.
 Relaxation assemble_system(const Config& cfg, const dem::DemParams& params,
                            const std::vector<dem::Wall>& walls, const TimeStep& ts, DiscInput& in,
-                           DemSystemBuild& out) {
+                           DemSystemBuild& out, MPI_Comm comm) {
   Relaxation relaxed;
   try {
     if (in.relax_steps > 0) relaxed = relax_lattice(params, walls, ts, in);
@@ -481,7 +496,7 @@ Relaxation assemble_system(const Config& cfg, const dem::DemParams& params,
       sys.restore(s, false);
     }
     if (in.prepare) {
-      prepare_in_place(cfg, params, walls, in.hex, ts.dt, sys, out);
+      prepare_in_place(cfg, params, walls, in.hex, ts.dt, sys, out, comm);
     } else if (params.bond && !in.keep_file_bonds) {
       sys.create_bonds(cfg.real("bond.tolerance"), cfg.string("bond.rest_state") == "initial");
     }
@@ -589,7 +604,7 @@ void write_prepared_sample(const DemSystemBuild& build, MPI_Comm comm) {
 }
 
 DemSystemBuild build_dem_system(const Config& cfg, const std::vector<dem::Wall>* given_walls,
-                                double fluid_density) {
+                                double fluid_density, MPI_Comm comm) {
   DemSystemBuild out;
   dem::DemParams params;
   params.depth = cfg.real("dem.depth");
@@ -609,7 +624,7 @@ DemSystemBuild build_dem_system(const Config& cfg, const std::vector<dem::Wall>*
   if (given_walls == nullptr) out.control = read_cavity(cfg, in.discs, walls, out);
 
   const TimeStep ts = read_time_step(cfg, params, m_min);
-  const Relaxation relaxed = assemble_system(cfg, params, walls, ts, in, out);
+  const Relaxation relaxed = assemble_system(cfg, params, walls, ts, in, out, comm);
   report_system(cfg, params, in, r_min, relaxed, ts, out);
   out.dt = ts.dt;
   out.dt_critical = ts.dt_critical;
@@ -626,7 +641,7 @@ Scene build_dem_scene(const Config& cfg, MPI_Comm comm) {
                           "analysis.cavity", "analysis.probe_a", "analysis.probe_b"}) {
     cfg.explain_unused(key, "scene.type is 'dem' (no lattice)");
   }
-  DemSystemBuild built = build_dem_system(cfg, nullptr, 0.0);
+  DemSystemBuild built = build_dem_system(cfg, nullptr, 0.0, comm);
   write_prepared_sample(built, comm);
   Scene scene;
   scene.particles = std::shared_ptr<dem::DemSystem>(std::move(built.system));

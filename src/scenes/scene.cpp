@@ -384,7 +384,7 @@ void estimate_channel_speed(FluidSceneInput& in) {
 
 /// The solids: moving particles (coupled scenes; the DEM is built and its sample prepared here) or fixed
 /// and prescribed discs.
-void read_solids(const Config& cfg, FluidSceneInput& in) {
+void read_solids(const Config& cfg, FluidSceneInput& in, MPI_Comm comm) {
   if (in.coupled) {
     static constexpr const char* kObstacleSections[] = {"obstacles."};
     detail::explain_unused_sections(
@@ -396,7 +396,7 @@ void read_solids(const Config& cfg, FluidSceneInput& in) {
                  "coupled scenes have no periodic sides (the DEM's walls lie on all four sides)");
       }
     }
-    in.coupled_setup = read_coupled(cfg, in.units, in.time.tau, in.geo.lx, in.geo.ly, in.sides.specs);
+    in.coupled_setup = read_coupled(cfg, in.units, in.time.tau, in.geo.lx, in.geo.ly, in.sides.specs, comm);
     return;
   }
   for (const char* key : {"coupling.outlet", "coupling.cover_tolerance", "coupling.interior"})
@@ -562,8 +562,9 @@ SpongeInput read_sponge(const Config& cfg, FluidSceneInput& in) {
   return s;
 }
 
-/// Reads every key of a fluid or coupled scene, in the order the checks report them.
-FluidSceneInput read_fluid_scene(const Config& cfg) {
+/// Reads every key of a fluid or coupled scene, in the order the checks report them (collective only for the
+/// stop poll of a sample preparation).
+FluidSceneInput read_fluid_scene(const Config& cfg, MPI_Comm comm) {
   FluidSceneInput in;
   in.coupled = cfg.string("scene.type") == "coupled";
   in.geo = read_geometry(cfg, in.coupled);
@@ -580,7 +581,7 @@ FluidSceneInput read_fluid_scene(const Config& cfg) {
   estimate_from_sides(in);
   in.initial = read_initial(cfg, in);
   estimate_channel_speed(in);
-  read_solids(cfg, in);
+  read_solids(cfg, in, comm);
   read_analysis(cfg, in);
   derive(cfg, in);
   read_schedules(cfg, in);
@@ -920,7 +921,7 @@ Scene build_scene(const Config& cfg, MPI_Comm comm) {
   // Before any preparation or allocation: a lattice that cannot fit is refused at once.
   std::optional<std::pair<double, std::string>> memory;
   if (cfg.given("domain.nx") && cfg.given("domain.ny")) memory = check_memory(cfg, comm);
-  FluidSceneInput in = read_fluid_scene(cfg);
+  FluidSceneInput in = read_fluid_scene(cfg, comm);
   Scene scene = build_fluid_scene(cfg, std::move(in), comm);
   if (memory) {
     scene.settings.memory_estimate_bytes = memory->first;

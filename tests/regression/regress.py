@@ -317,6 +317,33 @@ def check_interrupt_resume():
            "--restart latest without a checkpoint starts afresh")
 
 
+def check_interrupt_preparation():
+    """A signal during the sample preparation (wellbore-small.cfg with a 10 s consolidation, minutes long):
+    SIGUSR1 to mpirun 4 s after the start (Open MPI passes it straight on): every rank stops within 20 s with
+    exit 5, summary.json says "interrupted" and why, and no checkpoint is written."""
+    out = os.path.join(ARGS.work, "interrupt-preparation")
+    shutil.rmtree(out, ignore_errors=True)
+    p = subprocess.Popen(solver_command(inp("wellbore-small.cfg"), out, 2, ["preparation.consolidation_time=10"], []),
+                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    time.sleep(4.0)
+    p.send_signal(signal.SIGUSR1)
+    t0 = time.time()
+    try:
+        code = p.wait(timeout=60)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        code = None
+    took = time.time() - t0
+    expect(code == 5 and took < 20.0, f"exit 5 {took:.1f} s after the signal (got {code})")
+    path = os.path.join(out, "summary.json")
+    s = json.load(open(path)) if os.path.exists(path) else {}
+    expect(s.get("status") == "interrupted" and s.get("exit_code") == 5 and
+           "sample preparation" in s.get("message", ""),
+           f"summary.json: interrupted during the sample preparation ({s.get('message')})")
+    left = [f for f in os.listdir(out) if f.startswith("checkpoint-")] if os.path.isdir(out) else []
+    expect(not left, f"no checkpoint written ({left})")
+
+
 def relative_difference(a, b):
     """Largest |a - b| over the largest |a|, dataset by dataset, for two HDF5 files of the same datasets."""
     da, db = datasets(a), datasets(b)

@@ -11,6 +11,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 
 #include "bplbm/dem/dem_system.hpp"
 
@@ -28,7 +29,11 @@ struct PreparationParams {
                                      // end, instead of bonding after consolidation
   std::size_t cavity_wall = 0;       // index of the circle wall of the constraint
   double dt = 0.0;                   // DEM time step [s]
+  /// Called with the preparation's step count every kPollInterval steps (and at 0): may throw to stop the
+  /// preparation (a signal; run/ and scenes/ decide, the DEM knows no signals). Empty: never called.
+  std::function<void(std::int64_t step)> poll;
   static constexpr double kMaxGrowthPerStep = 2e-6;  // largest relative radius change per step
+  static constexpr std::int64_t kPollInterval = 1000;
 };
 
 struct PreparationReport {
@@ -46,7 +51,7 @@ struct PreparationReport {
 
 /// Runs the preparation on `system`, whose walls include the constraint (a circle) at `cavity_wall`; the
 /// system's own damping (its MotionParams) dissipates the energy. Throws std::invalid_argument for bad
-/// parameters, std::runtime_error when a state becomes non-finite.
+/// parameters, std::runtime_error when a state becomes non-finite; passes on what params.poll throws.
 PreparationReport prepare_sample(DemSystem& system, const PreparationParams& params);
 
 }  // namespace bplbm::dem

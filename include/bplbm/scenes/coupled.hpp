@@ -37,10 +37,11 @@ struct CoupledSetup {
 };
 
 /// Reads the particle keys and coupling.* of a coupled scene without periodic sides (the DEM walls
-/// lie on them). `dt` [s] is the lattice step: the DEM takes ceil(dt / dt_dem) sub-steps of it. Not
-/// collective; throws core::InputError with file, line and key.
+/// lie on them). `dt` [s] is the lattice step: the DEM takes ceil(dt / dt_dem) sub-steps of it. Collective
+/// only for a sample preparation's stop poll (build_dem_system); throws core::InputError with file, line and
+/// key.
 CoupledSetup read_coupled(const core::Config& cfg, const core::Units& units, double tau, double length_x,
-                          double length_y, const lbm::SideSpecs& sides);
+                          double length_y, const lbm::SideSpecs& sides, MPI_Comm comm);
 
 struct CoupledParticles {
   std::shared_ptr<dem::DemSystem> system;

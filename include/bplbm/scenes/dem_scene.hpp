@@ -38,12 +38,13 @@ struct DemSystemBuild {
 /// particles.generator = "checkpoint"); every rank throws core::IoError if that fails.
 void write_prepared_sample(const DemSystemBuild& build, MPI_Comm comm);
 
-/// Not collective (every rank builds the same system). `walls`: the walls to use (coupled scenes take them
+/// Every rank builds the same system; collective only in that a sample preparation polls for a stop signal
+/// over `comm` (core::InterruptedError on every rank). `walls`: the walls to use (coupled scenes take them
 /// from the lattice's sides), or null to read walls.box. `fluid_density` [kg/m^3]: 0 without a fluid, else
 /// gravity becomes (1 - rho_f / rho_s) g (buoyancy; the lattice carries no hydrostatic gradient).
 /// Throws core::InputError with file, line and key.
 DemSystemBuild build_dem_system(const core::Config& config, const std::vector<dem::Wall>* walls,
-                                double fluid_density);
+                                double fluid_density, MPI_Comm comm);
 
 /// Collective (every rank builds the same scene, then spreads it where decomposed). Reads every key a DEM
 /// scene needs, throwing
