@@ -655,12 +655,12 @@ Scene build_dem_scene(const Config& cfg, MPI_Comm comm) {
   const std::string analysis = cfg.string("analysis.type");
   if (analysis == "dem-collision") {
     if (sys.particles().size() != 2) cfg.fail("analysis.type", "dem-collision needs exactly two particles");
-    scene.plan.analysis = analysis::dem_collision(sys, dt);
+    scene.plan.analysis = analysis::dem_collision(sys, dt, comm);
   } else if (analysis == "bond-tension") {
     if (!sys.params().bond) cfg.fail("analysis.type", "bond-tension needs a bond model (bond.model)");
     if (sys.particles().size() != 2 || sys.bonds().size() != 1)
       cfg.fail("analysis.type", "bond-tension needs exactly two particles and one bond between them");
-    scene.plan.analysis = analysis::bond_tension(sys);
+    scene.plan.analysis = analysis::bond_tension(sys, comm);
   } else if (analysis != "none") {
     cfg.fail("analysis.type", "'" + analysis +
                                   "' is an analysis of fluid scenes; dem scenes offer none, "
@@ -668,10 +668,6 @@ Scene build_dem_scene(const Config& cfg, MPI_Comm comm) {
   }
 
   const bool decomposed = cfg.string("dem.parallel") == "decomposed";
-  if (decomposed && analysis != "none")
-    cfg.fail("dem.parallel", "the " + analysis +
-                                 " analysis reads its grains on every rank: dem.parallel = "
-                                 "\"replicated\" (decomposed runs take analysis.type = \"none\")");
 
   cfg.check_all_used();
   rs.config_text = cfg.resolved();

@@ -820,8 +820,9 @@ def check_dem_decomposition():
 
 def check_dem_decomposed():
     """bench-dem.cfg for 500 steps with dem.parallel = "decomposed" on 2, 3, 4 ranks and a 1 x 4 grid:
-    every particle file, series.csv and bond_breaks.csv bitwise those of the replicated 1-rank run; and a
-    checkpoint of 2 ranks at step 250 continued on 3 ranks ends bitwise the same (docs/model.md §9)."""
+    every particle file, series.csv and bond_breaks.csv bitwise those of the replicated 1-rank run; a
+    checkpoint of 2 ranks at step 250 continued on 3 ranks ends bitwise the same; dem-collision.cfg and
+    bond-tension.cfg decomposed on 2 ranks give the 1-rank series and results (docs/model.md §9)."""
     sets = ["run.steps=500", "output.interval=250", "run.check_interval=250"]
 
     def files(name):
@@ -858,6 +859,15 @@ def check_dem_decomposed():
     got = files("dem-dec-restart")
     expect(code == 0 and got.keys() == ref.keys() and all(got[k] == ref[k] for k in ref),
            "continued on 3 ranks: every particle file, series.csv and bond_breaks.csv bitwise the 1-rank run's")
+    # The two-disc analyses read their discs from the owners: the same series and results as replicated.
+    for cfg, keys in (("dem-collision.cfg", ("restitution", "contact_time_s", "impact_velocity_m_s")),
+                      ("bond-tension.cfg", ("peak_force_n", "break_separation_m", "break_mode"))):
+        name = cfg.replace(".cfg", "")
+        code_r, s_r, _, _ = run(inp(cfg), f"dem-dec-{name}-r", ranks=1)
+        code_d, s_d, _, _ = run(inp(cfg), f"dem-dec-{name}-d", ranks=2, sets=["dem.parallel=decomposed"])
+        same = code_r == 0 and code_d == 0 and all(s_r[k] == s_d[k] for k in keys) and \
+            files(f"dem-dec-{name}-r")["series.csv"] == files(f"dem-dec-{name}-d")["series.csv"]
+        expect(same, f"{cfg} decomposed on 2 ranks: series.csv and {', '.join(keys)} those of 1 rank")
 
 
 BAD_CASES = [
