@@ -4,6 +4,8 @@
 #include <map>
 #include <stdexcept>
 
+#include "bplbm/lbm/momentum_rounding.hpp"
+
 namespace bplbm::coupling {
 
 Weighting weighting_from_name(const std::string& name) {
@@ -271,9 +273,10 @@ void add_solid_forces(const std::vector<lbm::SolidCell>& cells, const std::vecto
       const lbm::SolidSlot& slot = cell.slot[s];
       const Disc& d = discs[static_cast<std::size_t>(slot.solid)].disc;
       double* out = &local[3 * static_cast<std::size_t>(slot.solid)];
-      out[0] += slot.fx;
-      out[1] += slot.fy;
-      out[2] += (x - d.x) * slot.fy - (y - d.y) * slot.fx;
+      // Rounded as the lattice kernel rounds the field path's cells, so that the sums are exact.
+      out[0] += lbm::rounded_momentum(slot.fx);
+      out[1] += lbm::rounded_momentum(slot.fy);
+      out[2] += lbm::rounded_momentum((x - d.x) * slot.fy - (y - d.y) * slot.fx);
     }
   }
 }

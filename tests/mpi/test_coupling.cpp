@@ -89,7 +89,10 @@ TEST(Coupling, FixedDiscFeelsDragAndTheFluidLosesWhatTheDiscGains) {
     EXPECT_GT(r.forces[0].fx, 0.0);  // drag along the flow
     const double gained = r.forces[0].fx + r.forces[1].fx;
     const double lost = r.momentum_before - r.momentum_after;
-    EXPECT_NEAR(lost, gained, 1e-12 * std::abs(gained) + 1e-15);
+    // Exact but for the rounding of each covered cell's momentum to 2^-44 (lbm/momentum_rounding.hpp): at
+    // most 2^-45 per cell.
+    const double rounding = static_cast<double>(kNx * kNy) * 0x1.0p-45;
+    EXPECT_NEAR(lost, gained, 1e-12 * std::abs(gained) + rounding);
   }
 }
 

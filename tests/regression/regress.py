@@ -360,10 +360,10 @@ def relative_difference(a, b):
 
 def check_coupled_restart():
     """Two discs settling in settling-disc.cfg's channel (coupled, moving particles), 2000 steps straight on
-    2 ranks == 1000 steps + checkpoint (populations and DEM state) on 2 ranks, restarted on 3 ranks to 2000:
-    fields and particle state to 1e-12 relative (the fluid force on a disc is summed in another order on
-    3 ranks, hence not bitwise); on 2 ranks again, bitwise. Particle outputs (particles-STEP.h5 with every
-    field output, particles.xmf) resolve and agree the same way."""
+    2 ranks == 1000 steps + checkpoint (populations and DEM state) on 2 ranks, restarted on 3 ranks and on 2
+    ranks to 2000: fields and particle state bitwise (each cell's momentum is rounded before it is summed, so
+    the fluid force on a disc does not depend on the order of the sum: docs/model.md §9). Particle outputs
+    (particles-STEP.h5 with every field output, particles.xmf) resolve and agree the same way."""
     cfg = inp("settling-disc.cfg")
     sets = ["particles.x=[0.008,0.0115]", "particles.y=[0.0016,0.0045]", "particles.radius=[0.00125,0.001]",
             "output.final=true", "output.interval=1000"]
@@ -391,11 +391,8 @@ def check_coupled_restart():
         pdiff = relative_difference(os.path.join(ARGS.work, "coupled-straight", "particles-00002000.h5"),
                                     os.path.join(ARGS.work, name, "particles-00002000.h5"))
         worst = max(worst, pdiff)
-        if ranks == 3:
-            expect(diff <= 1e-12, f"3 ranks: fields equal to the straight run to {diff:.2g} (<= 1e-12 relative)")
-            expect(worst <= 1e-12, f"3 ranks: particle outputs, disc 0's peak Re equal to {worst:.2g} (<= 1e-12)")
-        else:
-            expect(diff == 0.0 and worst == 0.0, f"2 ranks: fields and particles bitwise equal ({diff:.2g}, {worst:.2g})")
+        expect(diff == 0.0 and worst == 0.0,
+               f"{ranks} ranks: fields and particles bitwise equal to the straight run ({diff:.2g}, {worst:.2g})")
     code, _, text, _ = run(cfg, "coupled-other-physics", ranks=2, sets=sets + ["run.steps=2000", "contact.k_n=2e5"],
                            extra=["--restart", checkpoint], expect_code=2)
     expect(code == 2 and "contact.k_n" in text, "a restart with another contact law (contact.k_n) is refused, exit 2")

@@ -19,6 +19,7 @@
 
 #include "bplbm/lbm/collision.hpp"
 #include "bplbm/lbm/d2q9.hpp"
+#include "bplbm/lbm/momentum_rounding.hpp"
 
 namespace bplbm::lbm {
 
@@ -147,7 +148,8 @@ struct OneSolidLanes {
 }  // namespace detail
 
 /// The momentum of consecutive vectors of one solid, summed lane-wise before it is added to the solid's
-/// (one horizontal sum per run of a solid instead of one per vector).
+/// (one horizontal sum per run of a solid instead of one per vector); each cell's value rounded first
+/// (rounded_momentum), so that every sum is exact.
 template <class V>
 struct MomentumRun {
   std::int32_t solid = -1;
@@ -157,9 +159,9 @@ struct MomentumRun {
       flush(field);
       solid = id;
     }
-    fx += gx;
-    fy += gy;
-    torque += gt;
+    fx += rounded_momentum(gx);
+    fy += rounded_momentum(gy);
+    torque += rounded_momentum(gt);
   }
   void flush(SolidField& field) {
     if (solid < 0) return;
