@@ -139,6 +139,22 @@ std::vector<Migrant> get_migrants(const std::vector<char>& buf) {
   return out;
 }
 
+/// Order and equality of id-keyed interactions (Bond, ContactPair): by (id_a, id_b).
+struct ByIds {
+  template <class T>
+  bool operator()(const T& l, const T& r) const {
+    return std::tie(l.id_a, l.id_b) < std::tie(r.id_a, r.id_b);
+  }
+};
+/// Sorts `list` by ids and keeps the first of each (copies of one interaction from two ranks are equal).
+template <class T>
+void sort_unique_by_ids(std::vector<T>& list) {
+  std::stable_sort(list.begin(), list.end(), ByIds{});
+  list.erase(std::unique(list.begin(), list.end(),
+                         [](const T& l, const T& r) { return l.id_a == r.id_a && l.id_b == r.id_b; }),
+             list.end());
+}
+
 bool sorted_cuts(const std::vector<double>& cuts) {
   for (std::size_t k = 0; k < cuts.size(); ++k) {
     if (!std::isfinite(cuts[k])) return false;
@@ -249,7 +265,8 @@ void ParticleExchange::agree(const std::string& error) const {
   throw core::UnstableError(message);
 }
 
-std::vector<std::vector<char>> ParticleExchange::swap(const std::vector<std::vector<char>>& out, int tag) {
+const std::vector<std::vector<char>>& ParticleExchange::swap(const std::vector<std::vector<char>>& out,
+                                                             int tag) {
   const std::size_t n = neighbours_.size();
   std::vector<MPI_Request> requests(n, MPI_REQUEST_NULL);
   for (std::size_t k = 0; k < n; ++k) {
@@ -258,7 +275,8 @@ std::vector<std::vector<char>> ParticleExchange::swap(const std::vector<std::vec
     ++stats_.messages;
     stats_.bytes += static_cast<std::int64_t>(out[k].size());
   }
-  std::vector<std::vector<char>> in(n);
+  std::vector<std::vector<char>>& in = recv_buffers_;  // reused: no allocation once they are large enough
+  in.resize(n);
   for (std::size_t k = 0; k < n; ++k) {
     MPI_Status status;
     MPI_Probe(neighbours_[k], tag, comm_, &status);
@@ -379,7 +397,7 @@ void ParticleExchange::migrate(DemSystem& sys, bool forces_valid) {
     put_migrants(send_buffers_[k], out_migrants[k]);
     stats_.migrated += static_cast<std::int64_t>(out_migrants[k].size());
   }
-  const std::vector<std::vector<char>> in = swap(send_buffers_, kTagMigrants);
+  const std::vector<std::vector<char>>& in = swap(send_buffers_, kTagMigrants);
 
   std::vector<Bond> bonds = sys.bonds();
   std::vector<ContactPair> pairs = sys.contact_list().pairs();
@@ -409,7 +427,7 @@ void ParticleExchange::build_ghosts(DemSystem& sys, DemState next, std::vector<B
       put(send_buffers_[k], record_of(next, i));
     }
   }
-  const std::vector<std::vector<char>> in = swap(send_buffers_, kTagGhosts);
+  const std::vector<std::vector<char>>& in = swap(send_buffers_, kTagGhosts);
   for (std::size_t k = 0; k < neighbours_.size(); ++k) {
     ghosts_[k].recv_begin = static_cast<std::int32_t>(next.id.size());
     if (in[k].size() % sizeof(Record) != 0) throw std::logic_error("particle exchange: bad ghost message");
@@ -441,17 +459,11 @@ void ParticleExchange::build_ghosts(DemSystem& sys, DemState next, std::vector<B
     return false;
   });
   agree(error);
-  auto by_ids = [](const auto& l, const auto& r) {
-    return std::tie(l.id_a, l.id_b) < std::tie(r.id_a, r.id_b);
-  };
-  auto same_ids = [](const auto& l, const auto& r) { return l.id_a == r.id_a && l.id_b == r.id_b; };
-  std::stable_sort(bonds.begin(), bonds.end(), by_ids);
-  bonds.erase(std::unique(bonds.begin(), bonds.end(), same_ids), bonds.end());
+  sort_unique_by_ids(bonds);
   std::erase_if(pairs, [&](const ContactPair& c) {
     return !(owned_id(c.id_a) || owned_id(c.id_b)) || !is_held(c.id_a) || !is_held(c.id_b);
   });
-  std::stable_sort(pairs.begin(), pairs.end(), by_ids);
-  pairs.erase(std::unique(pairs.begin(), pairs.end(), same_ids), pairs.end());
+  sort_unique_by_ids(pairs);
   next.bonds = std::move(bonds);
   next.pairs = std::move(pairs);
   next.wall_contacts = std::move(walls);
@@ -479,7 +491,7 @@ void ParticleExchange::refresh_ghosts(DemSystem& sys) {
       at += sizeof m;
     }
   }
-  const std::vector<std::vector<char>> in = swap(send_buffers_, kTagRefresh);
+  const std::vector<std::vector<char>>& in = swap(send_buffers_, kTagRefresh);
   for (std::size_t k = 0; k < neighbours_.size(); ++k) {
     const std::size_t count = static_cast<std::size_t>(ghosts_[k].recv_end - ghosts_[k].recv_begin);
     if (in[k].size() != count * sizeof(Motion))
@@ -565,11 +577,8 @@ DemState gather_state(const DemSystem& sys, MPI_Comm comm, int root) {
   }
   std::sort(records.begin(), records.end(), [](const Record& a, const Record& b) { return a.id < b.id; });
   for (const Record& rec : records) append(s, rec, rec.flags & ~std::uint32_t{kGhost});
-  auto by_ids = [](const auto& l, const auto& r) {
-    return std::tie(l.id_a, l.id_b) < std::tie(r.id_a, r.id_b);
-  };
-  std::sort(s.bonds.begin(), s.bonds.end(), by_ids);
-  std::sort(s.pairs.begin(), s.pairs.end(), by_ids);
+  std::sort(s.bonds.begin(), s.bonds.end(), ByIds{});
+  std::sort(s.pairs.begin(), s.pairs.end(), ByIds{});
   std::sort(s.wall_contacts.begin(), s.wall_contacts.end(), [](const WallContact& a, const WallContact& b) {
     return std::tie(a.id, a.wall) < std::tie(b.id, b.wall);
   });

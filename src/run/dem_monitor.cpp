@@ -43,14 +43,10 @@ CheckResult particle_count_check(const dem::DemSystem& system, MPI_Comm comm, st
   const dem::ParticleStore& p = system.particles();
   long long held = 0;
   for (std::size_t i = 0; i < p.size(); ++i) held += p.is_ghost(i) ? 0 : 1;
+  if (decomposed) MPI_Allreduce(MPI_IN_PLACE, &held, 1, MPI_LONG_LONG, MPI_SUM, comm);
+  // Largest and (negated) smallest over the ranks: equal where every rank holds the same count.
   long long count[2] = {held, -held};
-  if (decomposed) {
-    MPI_Allreduce(MPI_IN_PLACE, &held, 1, MPI_LONG_LONG, MPI_SUM, comm);
-    count[0] = held;
-    count[1] = -held;
-  } else {
-    MPI_Allreduce(MPI_IN_PLACE, count, 2, MPI_LONG_LONG, MPI_MAX, comm);
-  }
+  MPI_Allreduce(MPI_IN_PLACE, count, 2, MPI_LONG_LONG, MPI_MAX, comm);
   if (count[0] == -count[1] && count[0] + removed == static_cast<long long>(initial)) return {};
   return {core::format(
               "particle count changed at step %lld: %lld .. %lld particles on the ranks + %lld removed "

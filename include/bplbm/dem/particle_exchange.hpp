@@ -108,7 +108,8 @@ class ParticleExchange final : public Halo {
   /// Sends the owned particles' positions and velocities to the ranks that hold them as ghosts.
   void refresh_ghosts(DemSystem& sys);
   /// Sends `out[k]` to neighbours_[k] and returns what each sent here (one message each way per neighbour).
-  std::vector<std::vector<char>> swap(const std::vector<std::vector<char>>& out, int tag);
+  /// The answer is recv_buffers_, valid until the next call.
+  const std::vector<std::vector<char>>& swap(const std::vector<std::vector<char>>& out, int tag);
   /// Throws core::UnstableError on every rank if `error` is not empty on some rank (the lowest such rank's
   /// message).
   void agree(const std::string& error) const;
