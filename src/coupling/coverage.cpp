@@ -76,9 +76,13 @@ CellRange covered_cells_in(const Disc& disc, const parallel::Box& box) {
 lbm::SolidCell make_solid_cell(std::ptrdiff_t offset, Share* list, int n, const std::vector<SolidDisc>& discs,
                                const parallel::Box& box, const lbm::LocalGrid& grid, Weighting weighting,
                                double tau, std::int64_t& lost) {
-  // Largest share first, ties by disc id: the result does not depend on the order shares were added.
-  std::sort(list, list + n, [](const Share& a, const Share& b) {
-    return a.epsilon != b.epsilon ? a.epsilon > b.epsilon : a.solid < b.solid;
+  // Largest share first, ties by key, then by place in the list: the result does not depend on the order
+  // shares were added, nor (for distinct keys) on where the discs sit in the list.
+  std::sort(list, list + n, [&discs](const Share& a, const Share& b) {
+    if (a.epsilon != b.epsilon) return a.epsilon > b.epsilon;
+    const std::int64_t ka = discs[static_cast<std::size_t>(a.solid)].key,
+                       kb = discs[static_cast<std::size_t>(b.solid)].key;
+    return ka != kb ? ka < kb : a.solid < b.solid;
   });
   if (n > lbm::SolidCell::kSlots) {
     lost += n - lbm::SolidCell::kSlots;
@@ -299,13 +303,20 @@ std::vector<SolidForce> solid_forces(const std::vector<lbm::SolidCell>& cells,
   return reduced(local, comm);
 }
 
-std::vector<SolidForce> solid_forces(const lbm::SolidField& field, const std::vector<lbm::SolidCell>& cells,
-                                     const std::vector<SolidDisc>& discs, const parallel::Box& box,
-                                     const lbm::LocalGrid& grid, MPI_Comm comm) {
+std::vector<double> local_solid_forces(const lbm::SolidField& field, const std::vector<lbm::SolidCell>& cells,
+                                       const std::vector<SolidDisc>& discs, const parallel::Box& box,
+                                       const lbm::LocalGrid& grid) {
   if (field.momentum.size() != 3 * discs.size())
     throw std::invalid_argument("solid_forces: the solid field has another number of solids");
   std::vector<double> local = field.momentum;
   add_solid_forces(cells, discs, box, grid, local);
+  return local;
+}
+
+std::vector<SolidForce> solid_forces(const lbm::SolidField& field, const std::vector<lbm::SolidCell>& cells,
+                                     const std::vector<SolidDisc>& discs, const parallel::Box& box,
+                                     const lbm::LocalGrid& grid, MPI_Comm comm) {
+  std::vector<double> local = local_solid_forces(field, cells, discs, box, grid);
   return reduced(local, comm);
 }
 

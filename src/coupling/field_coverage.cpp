@@ -176,6 +176,34 @@ void FieldCoverage::resolve(lbm::SolidField& field) {
   dirty_.clear();
 }
 
+void FieldCoverage::resize(std::size_t solids, lbm::SolidField& field) {
+  if (solids < cache_.size()) throw std::invalid_argument("FieldCoverage::resize: slots cannot shrink");
+  if (solids >= static_cast<std::size_t>(lbm::SolidField::kMaxSolids))
+    throw std::invalid_argument("FieldCoverage: at most 8388607 solids");
+  cache_.resize(solids);
+  for (std::vector<double>* v : {&field.x, &field.y, &field.ux, &field.uy, &field.omega})
+    v->resize(solids, 0.0);
+  field.momentum.resize(3 * solids, 0.0);
+}
+
+void FieldCoverage::vacate(std::size_t d) {
+  Cached& c = cache_[d];
+  for (const Entry& e : c.cells) remove(e.offset, static_cast<std::int32_t>(d));
+  c.cells.clear();
+  c.r = -1.0;
+}
+
+void FieldCoverage::place(std::size_t d, double x, double y, double r) {
+  vacate(d);
+  Cached& c = cache_[d];
+  c.x = x;
+  c.y = y;
+  c.r = r;
+  if (r < 0.0) return;
+  compute(Disc{x, y, r}, c.cells);
+  for (const Entry& e : c.cells) add(e.offset, static_cast<std::int32_t>(d), e.epsilon, e.deep);
+}
+
 std::vector<double> FieldCoverage::cached_positions() const {
   std::vector<double> xyr;
   xyr.reserve(3 * cache_.size());
@@ -217,6 +245,10 @@ void FieldCoverage::update(const std::vector<SolidDisc>& discs, lbm::SolidField&
     field.ux[d] = discs[d].ux;
     field.uy[d] = discs[d].uy;
     field.omega[d] = discs[d].omega;
+    if (disc.r < 0.0) {  // an empty slot
+      if (c.r >= 0.0 || !c.cells.empty()) vacate(d);
+      continue;
+    }
     if (c.r == disc.r && std::abs(disc.x - c.x) <= tolerance_ && std::abs(disc.y - c.y) <= tolerance_) {
       ++reused_;
       continue;

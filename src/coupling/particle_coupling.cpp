@@ -3,64 +3,156 @@
 #include <mpi.h>
 
 #include <cmath>
+#include <limits>
 #include <stdexcept>
+#include <unordered_set>
 
 #include "bplbm/core/error.hpp"
 #include "bplbm/core/log.hpp"
 
 namespace bplbm::coupling {
-namespace {
-
-// The discs as the fluid sees them (lattice units, hydraulic radius), into `out`.
-void lattice_discs(const dem::ParticleStore& p, const core::Units& u, double ratio,
-                   std::vector<SolidDisc>& out) {
-  out.resize(p.size());
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    out[i] = {{p.x[i] / u.h, p.y[i] / u.h, ratio * p.radius[i] / u.h},
-              u.velocity_to_lattice(p.vx[i]),
-              u.velocity_to_lattice(p.vy[i]),
-              p.omega[i] * u.dt};
-  }
-}
-
-}  // namespace
 
 ParticleCoupling::ParticleCoupling(lbm::Fluid& fluid, dem::DemSystem& system, const core::Units& units,
-                                   const ParticleCouplingParams& params)
+                                   const ParticleCouplingParams& params,
+                                   std::shared_ptr<dem::ParticleExchange> exchange)
     : fluid_(fluid),
       system_(system),
       units_(units),
       params_(params),
+      exchange_(std::move(exchange)),
       dt_dem_(units.dt / params.substeps),
-      coverage_(system.particles().size(), fluid.decomposition().box(), fluid.grid(), params.weighting,
-                params.tau, params.cover_tolerance, params.interior_equilibrium, field_),
-      forces_si_(system.particles().size()) {
+      coverage_(0, fluid.decomposition().box(), fluid.grid(), params.weighting, params.tau,
+                params.cover_tolerance, params.interior_equilibrium, field_) {
   if (params.substeps < 1) throw std::invalid_argument("ParticleCoupling: substeps must be >= 1");
   int open = fluid.boundaries().zou_he_nodes().empty() ? 0 : 1;
   MPI_Allreduce(MPI_IN_PLACE, &open, 1, MPI_INT, MPI_MAX, fluid.decomposition().comm());
   open_sides_ = open != 0;
   fluid_.set_solid_field(&field_);
+  assign_slots(false);
   cover();
 }
 
 ParticleCoupling::~ParticleCoupling() { fluid_.set_solid_field(nullptr); }
 
-void ParticleCoupling::particles_changed() {
-  update_discs();
-  coverage_ = FieldCoverage(discs_.size(), fluid_.decomposition().box(), fluid_.grid(), params_.weighting,
-                            params_.tau, params_.cover_tolerance, params_.interior_equilibrium, field_);
-  if (!restored_.empty()) {
-    coverage_.restore_cache(restored_, field_);
-    restored_.clear();
+void ParticleCoupling::assign_slots(bool forward) {
+  const dem::ParticleStore& p = system_.particles();
+  const std::size_t n = p.size();
+  // Free the slots of particles no longer held.
+  std::unordered_set<std::int64_t> held(p.id.begin(), p.id.end());
+  for (std::size_t s = 0; s < id_of_slot_.size(); ++s) {
+    const std::int64_t id = id_of_slot_[s];
+    if (id < 0 || held.count(id) != 0) continue;
+    coverage_.vacate(s);
+    discs_[s].disc.r = -1.0;
+    slot_by_id_.erase(id);
+    id_of_slot_[s] = -1;
+    free_slots_.push_back(static_cast<std::int32_t>(s));
   }
-  forces_si_.assign(discs_.size(), SolidForce{});
+  // Every held particle's slot; the new ones' are taken from the free list, or added.
+  slot_of_.assign(n, -1);
+  std::vector<std::size_t> arrived;
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto it = slot_by_id_.find(p.id[i]);
+    if (it != slot_by_id_.end()) {
+      slot_of_[i] = it->second;
+      continue;
+    }
+    std::int32_t s;
+    if (!free_slots_.empty()) {
+      s = free_slots_.back();
+      free_slots_.pop_back();
+    } else {
+      s = static_cast<std::int32_t>(id_of_slot_.size());
+      id_of_slot_.push_back(-1);
+      discs_.push_back(SolidDisc{{0.0, 0.0, -1.0}, 0.0, 0.0, 0.0, -1});
+      coverage_.resize(id_of_slot_.size(), field_);
+    }
+    id_of_slot_[static_cast<std::size_t>(s)] = p.id[i];
+    slot_by_id_.emplace(p.id[i], s);
+    slot_of_[i] = s;
+    arrived.push_back(i);
+  }
+  // A ghost that arrived takes the place where its owner last computed its fractions.
+  if (forward && exchange_) {
+    local_.assign(3 * n, -1.0);
+    for (std::size_t i = 0; i < n; ++i) {
+      const Disc a = coverage_.anchor(static_cast<std::size_t>(slot_of_[i]));
+      local_[3 * i] = a.x;
+      local_[3 * i + 1] = a.y;
+      local_[3 * i + 2] = a.r;
+    }
+    exchange_->forward(local_, 3);
+    for (const std::size_t i : arrived) {
+      if (!p.is_ghost(i)) continue;  // an owned newcomer was a ghost here before (within the reach)
+      coverage_.place(static_cast<std::size_t>(slot_of_[i]), local_[3 * i], local_[3 * i + 1],
+                      local_[3 * i + 2]);
+    }
+  }
+  layout_ = p.layout_version();
+  if (exchange_) epoch_ = exchange_->epoch();
+  forces_si_.assign(n, SolidForce{});
+}
+
+void ParticleCoupling::particles_changed() {
+  if (!restored_.empty()) {
+    // A restart: every disc's fractions where the checkpoint says, in a coverage built anew.
+    coverage_ = FieldCoverage(0, fluid_.decomposition().box(), fluid_.grid(), params_.weighting, params_.tau,
+                              params_.cover_tolerance, params_.interior_equilibrium, field_);
+    slot_of_.clear();
+    id_of_slot_.clear();
+    free_slots_.clear();
+    slot_by_id_.clear();
+    discs_.clear();
+    assign_slots(false);
+    const dem::ParticleStore& p = system_.particles();
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const auto it = restored_.find(p.id[i]);
+      if (it == restored_.end()) continue;  // not yet computed when the checkpoint was written
+      coverage_.place(static_cast<std::size_t>(slot_of_[i]), it->second[0], it->second[1], it->second[2]);
+    }
+    restored_.clear();
+    return;
+  }
+  assign_slots(true);
+}
+
+std::vector<double> ParticleCoupling::coverage_positions() const {
+  std::vector<double> xyr;
+  xyr.reserve(3 * slot_of_.size());
+  for (const std::int32_t s : slot_of_) {
+    const Disc a = coverage_.anchor(static_cast<std::size_t>(s));
+    xyr.push_back(a.x);
+    xyr.push_back(a.y);
+    xyr.push_back(a.r);
+  }
+  return xyr;
+}
+
+void ParticleCoupling::restore_coverage(const std::vector<std::int64_t>& ids,
+                                        const std::vector<double>& xyr) {
+  if (xyr.size() != 3 * ids.size())
+    throw std::invalid_argument("the coverage positions are not three per particle");
+  restored_.clear();
+  for (std::size_t k = 0; k < ids.size(); ++k)
+    restored_[ids[k]] = {xyr[3 * k], xyr[3 * k + 1], xyr[3 * k + 2]};
 }
 
 void ParticleCoupling::update_discs() {
-  lattice_discs(system_.particles(), units_, params_.hydraulic_radius_ratio, discs_);
+  const dem::ParticleStore& p = system_.particles();
+  const core::Units& u = units_;
+  const double ratio = params_.hydraulic_radius_ratio;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    discs_[static_cast<std::size_t>(slot_of_[i])] = {{p.x[i] / u.h, p.y[i] / u.h, ratio * p.radius[i] / u.h},
+                                                     u.velocity_to_lattice(p.vx[i]),
+                                                     u.velocity_to_lattice(p.vy[i]),
+                                                     p.omega[i] * u.dt,
+                                                     p.id[i]};
+  }
 }
 
 void ParticleCoupling::cover() {
+  // Particles added or removed by hand in a replicated run (a decomposed one changes at collective points).
+  if (system_.particles().layout_version() != layout_ && !exchange_) assign_slots(false);
   update_discs();
   coverage_.update(discs_, field_, shared_);
   if (fluid_.field_covers_node())
@@ -90,50 +182,83 @@ void ParticleCoupling::cover_checked(std::int64_t step) {
   }
 }
 
+void ParticleCoupling::agree_unstable(const std::string& message) const {
+  if (!exchange_) {  // replicated: every rank has found the same
+    if (!message.empty()) throw core::Error(core::ExitCode::kUnstable, message);
+    return;
+  }
+  const MPI_Comm comm = fluid_.decomposition().comm();
+  int rank = 0, size = 0;
+  MPI_Comm_rank(comm, &rank);
+  MPI_Comm_size(comm, &size);
+  int first = message.empty() ? size : rank;
+  MPI_Allreduce(MPI_IN_PLACE, &first, 1, MPI_INT, MPI_MIN, comm);
+  if (first == size) return;
+  int length = first == rank ? static_cast<int>(message.size()) : 0;
+  MPI_Bcast(&length, 1, MPI_INT, first, comm);
+  std::string text = first == rank ? message : std::string(static_cast<std::size_t>(length), ' ');
+  MPI_Bcast(text.data(), length, MPI_CHAR, first, comm);
+  throw core::Error(core::ExitCode::kUnstable, text);
+}
+
 void ParticleCoupling::exchange_and_advance(std::int64_t step) {
   const auto& dec = fluid_.decomposition();
-  // The cells still carry the momentum transfer of the step just done, with the discs of cover().
-  const std::vector<SolidForce> f =
-      solid_forces(field_, fluid_.solid_cells(), discs_, dec.box(), fluid_.grid(), dec.comm());
+  // The cells still carry the momentum transfer of the step just done, with the discs of cover(): this
+  // rank's part per slot, then per held particle, summed on the owners (exact in any order).
+  sums_ = local_solid_forces(field_, fluid_.solid_cells(), discs_, dec.box(), fluid_.grid());
   dem::ParticleStore& p = system_.particles();
+  const std::size_t n = p.size();
+  local_.resize(3 * n);
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t c = 0; c < 3; ++c)
+      local_[3 * i + c] = sums_[3 * static_cast<std::size_t>(slot_of_[i]) + c];
+  if (exchange_) {
+    exchange_->reverse_sum(local_, 3);
+  } else {
+    MPI_Allreduce(MPI_IN_PLACE, local_.data(), static_cast<int>(local_.size()), MPI_DOUBLE, MPI_SUM,
+                  dec.comm());
+  }
   const double depth = p.depth();
-  for (std::size_t i = 0; i < p.size(); ++i) {
+  std::string error;
+  for (std::size_t i = 0; i < n; ++i) {
     // Lattice force per unit depth -> N per metre -> N on the disc; torque has one more length h.
-    forces_si_[i] = {units_.force_per_depth_to_si(f[i].fx) * depth,
-                     units_.force_per_depth_to_si(f[i].fy) * depth,
-                     units_.force_per_depth_to_si(f[i].torque) * units_.h * depth};
+    forces_si_[i] = {units_.force_per_depth_to_si(local_[3 * i]) * depth,
+                     units_.force_per_depth_to_si(local_[3 * i + 1]) * depth,
+                     units_.force_per_depth_to_si(local_[3 * i + 2]) * units_.h * depth};
+    if (p.is_ghost(i)) continue;
     p.fx_ext[i] = forces_si_[i].fx;
     p.fy_ext[i] = forces_si_[i].fy;
     p.torque_ext[i] = forces_si_[i].torque;
-    if (!std::isfinite(forces_si_[i].fx) || !std::isfinite(forces_si_[i].fy) ||
-        !std::isfinite(forces_si_[i].torque)) {
-      throw core::Error(
-          core::ExitCode::kUnstable,
-          core::format("numerical instability at step %lld: the fluid force on particle %lld is "
-                       "not finite (the fluid around it has become unstable)",
-                       static_cast<long long>(step), static_cast<long long>(p.id[i])));
+    if (error.empty() && (!std::isfinite(forces_si_[i].fx) || !std::isfinite(forces_si_[i].fy) ||
+                          !std::isfinite(forces_si_[i].torque))) {
+      error = core::format(
+          "numerical instability at step %lld: the fluid force on particle %lld is not finite (the fluid "
+          "around it has become unstable)",
+          static_cast<long long>(step), static_cast<long long>(p.id[i]));
     }
   }
+  agree_unstable(error);
   for (int s = 0; s < params_.substeps; ++s) system_.step(dt_dem_);
+  if (exchange_) {
+    exchange_->refresh(system_);  // the ghosts' velocities of the step's end, for the next cover()
+    if (exchange_->epoch() != epoch_) assign_slots(true);
+  }
   if (const std::int64_t bad = system_.first_nonfinite_particle(); bad >= 0) {
-    throw core::Error(core::ExitCode::kUnstable,
-                      core::format("numerical instability at step %lld: particle %lld has a non-finite state",
-                                   static_cast<long long>(step), static_cast<long long>(bad)));
+    error = core::format("numerical instability at step %lld: particle %lld has a non-finite state",
+                         static_cast<long long>(step), static_cast<long long>(bad));
   }
   const dem::DemSystem::Overlap o = system_.worst_overlap();
-  if (o.ratio > params_.max_overlap_ratio) {
+  if (error.empty() && o.ratio > params_.max_overlap_ratio) {
     const std::string what =
         o.id_b >= 0 ? core::format("particles %lld and %lld", static_cast<long long>(o.id_a),
                                    static_cast<long long>(o.id_b))
                     : core::format("particle %lld and wall %d", static_cast<long long>(o.id_a), o.wall);
-    throw core::Error(
-        core::ExitCode::kUnstable,
-        core::format("numerical instability at step %lld: an overlap reaches %.3g of the smaller "
-                     "radius (%s at %.4g, %.4g m; limit dem.max_overlap = %.3g; a smaller DEM time step or "
-                     "softer contacts)",
-                     static_cast<long long>(step), o.ratio, what.c_str(), o.x, o.y,
-                     params_.max_overlap_ratio));
+    error = core::format(
+        "numerical instability at step %lld: an overlap reaches %.3g of the smaller radius (%s at %.4g, "
+        "%.4g m; limit dem.max_overlap = %.3g; a smaller DEM time step or softer contacts)",
+        static_cast<long long>(step), o.ratio, what.c_str(), o.x, o.y, params_.max_overlap_ratio);
   }
+  agree_unstable(error);
 }
 
 }  // namespace bplbm::coupling

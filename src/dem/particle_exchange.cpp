@@ -19,7 +19,8 @@ namespace bplbm::dem {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr int kTagMigrants = 7101, kTagGhosts = 7102, kTagRefresh = 7103;
+constexpr int kTagMigrants = 7101, kTagGhosts = 7102, kTagRefresh = 7103, kTagForward = 7104,
+              kTagReverse = 7105;
 
 /// One particle as it travels: the whole per-particle state of ParticleStore.
 struct Record {
@@ -416,6 +417,7 @@ void ParticleExchange::migrate(DemSystem& sys, bool forces_valid) {
 void ParticleExchange::build_ghosts(DemSystem& sys, DemState next, std::vector<Bond> bonds,
                                     std::vector<ContactPair> pairs, std::vector<WallContact> walls,
                                     bool forces_valid) {
+  ++epoch_;
   // Copies of the owned particles to every neighbour within reach, in owned order.
   const std::size_t owned = next.id.size();
   for (std::size_t k = 0; k < neighbours_.size(); ++k) {
@@ -511,6 +513,56 @@ void ParticleExchange::refresh_ghosts(DemSystem& sys) {
   }
 }
 
+void ParticleExchange::forward(std::vector<double>& values, int width) {
+  if (grid_.size() == 1) return;
+  const std::size_t w = static_cast<std::size_t>(width);
+  for (std::size_t k = 0; k < neighbours_.size(); ++k) {
+    std::vector<char>& buf = send_buffers_[k];
+    buf.resize(ghosts_[k].send.size() * w * sizeof(double));
+    char* at = buf.data();
+    for (const std::int32_t i : ghosts_[k].send) {
+      std::memcpy(at, values.data() + static_cast<std::size_t>(i) * w, w * sizeof(double));
+      at += w * sizeof(double);
+    }
+  }
+  const std::vector<std::vector<char>>& in = swap(send_buffers_, kTagForward);
+  for (std::size_t k = 0; k < neighbours_.size(); ++k) {
+    const std::size_t count = static_cast<std::size_t>(ghosts_[k].recv_end - ghosts_[k].recv_begin);
+    if (in[k].size() != count * w * sizeof(double))
+      throw std::logic_error("particle exchange: a forward message of the wrong length");
+    if (count > 0)
+      std::memcpy(values.data() + static_cast<std::size_t>(ghosts_[k].recv_begin) * w, in[k].data(),
+                  in[k].size());
+  }
+}
+
+void ParticleExchange::reverse_sum(std::vector<double>& values, int width) {
+  if (grid_.size() == 1) return;
+  const std::size_t w = static_cast<std::size_t>(width);
+  for (std::size_t k = 0; k < neighbours_.size(); ++k) {
+    const std::size_t begin = static_cast<std::size_t>(ghosts_[k].recv_begin) * w;
+    const std::size_t end = static_cast<std::size_t>(ghosts_[k].recv_end) * w;
+    std::vector<char>& buf = send_buffers_[k];
+    buf.resize((end - begin) * sizeof(double));
+    if (end > begin) std::memcpy(buf.data(), values.data() + begin, buf.size());
+  }
+  const std::vector<std::vector<char>>& in = swap(send_buffers_, kTagReverse);
+  for (std::size_t k = 0; k < neighbours_.size(); ++k) {
+    if (in[k].size() != ghosts_[k].send.size() * w * sizeof(double))
+      throw std::logic_error("particle exchange: a reverse message of the wrong length");
+    const char* at = in[k].data();
+    for (const std::int32_t i : ghosts_[k].send) {
+      double* out = values.data() + static_cast<std::size_t>(i) * w;
+      for (std::size_t c = 0; c < w; ++c) {
+        double v;
+        std::memcpy(&v, at, sizeof v);
+        at += sizeof v;
+        out[c] += v;
+      }
+    }
+  }
+}
+
 // ----------------------------------------------------------------------------------------- gather_state
 
 namespace {
@@ -586,6 +638,26 @@ DemState gather_state(const DemSystem& sys, MPI_Comm comm, int root) {
     return std::tie(a.step, a.id_a, a.id_b) < std::tie(b.step, b.id_a, b.id_b);
   });
   return s;
+}
+
+std::unique_ptr<DemSystem> gather_system(const DemSystem& sys, MPI_Comm comm, int root) {
+  DemState all = gather_state(sys, comm, root);
+  int rank = 0;
+  MPI_Comm_rank(comm, &rank);
+  if (rank != root) return nullptr;
+  auto view = std::make_unique<DemSystem>(sys.params());
+  for (const Wall& w : sys.walls()) view->add_wall(w);
+  view->restore(all, true);
+  return view;
+}
+
+double interaction_reach(const DemSystem& sys) {
+  double bond_reach = 0.0;
+  if (sys.params().bond) {
+    const double delta_2 = std::abs(BondModel(*sys.params().bond).delta_2());
+    for (const Bond& b : sys.bonds()) bond_reach = std::max(bond_reach, delta_2 - b.rest_overlap);
+  }
+  return 2.0 * sys.particles().max_radius() + sys.params().skin + bond_reach;
 }
 
 }  // namespace bplbm::dem

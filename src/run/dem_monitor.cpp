@@ -57,11 +57,7 @@ CheckResult particle_count_check(const dem::DemSystem& system, MPI_Comm comm, st
 
 void DemMonitor::gather() {
   if (!exchange_) return;
-  dem::DemState all = dem::gather_state(system_, comm_);
-  if (!core::is_root()) return;
-  view_ = std::make_unique<dem::DemSystem>(system_.params());
-  for (const dem::Wall& w : system_.walls()) view_->add_wall(w);
-  view_->restore(all, true);
+  view_ = dem::gather_system(system_, comm_);
 }
 
 CheckResult DemMonitor::check(std::int64_t step) {

@@ -10,6 +10,7 @@
 #include "bplbm/analysis/settling.hpp"
 #include "bplbm/core/error.hpp"
 #include "bplbm/core/log.hpp"
+#include "bplbm/dem/particle_exchange.hpp"
 #include "bplbm/run/dem_state_io.hpp"
 #include "bplbm/run/particle_output.hpp"
 
@@ -71,8 +72,11 @@ CoupledSetup read_coupled(const Config& cfg, const core::Units& units, double ta
   double smallest = p.max_radius();
   // Centres inside; a disc may press on a side (a packing made to touch its box) by up to the overlap the
   // stability guard allows.
-  if (cfg.string("dem.parallel") != "replicated")
-    cfg.fail("dem.parallel", "coupled scenes run the DEM replicated so far (decomposed: DEM-only scenes)");
+  s.decomposed = cfg.string("dem.parallel") == "decomposed";
+  if (const std::string a = cfg.string("analysis.type"); s.decomposed && a != "none" && a != "wellbore")
+    cfg.fail("dem.parallel", "analysis.type '" + a +
+                                 "' needs the DEM replicated (decomposed: analysis none "
+                                 "or wellbore)");
   const double allowed = cfg.real("dem.max_overlap");
   const char* key = cfg.string("particles.generator") == "list" ? "particles.x" : "particles.generator";
   for (std::size_t i = 0; i < p.size(); ++i) {
@@ -107,21 +111,84 @@ CoupledSetup read_coupled(const Config& cfg, const core::Units& units, double ta
   return s;
 }
 
+namespace {
+
+/// Every rank's (id, x, y, r) of its owned particles, on rank 0 in id order (empty elsewhere). Collective.
+void gather_by_id(MPI_Comm comm, const std::vector<std::int64_t>& ids, const std::vector<double>& xyr,
+                  std::vector<std::int64_t>& all_ids, std::vector<double>& all_xyr) {
+  int rank = 0, size = 0;
+  MPI_Comm_rank(comm, &rank);
+  MPI_Comm_size(comm, &size);
+  int n = static_cast<int>(ids.size());
+  std::vector<int> counts(static_cast<std::size_t>(size), 0), offsets(counts.size(), 0);
+  MPI_Gather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, comm);
+  for (std::size_t r = 1; r < counts.size(); ++r) offsets[r] = offsets[r - 1] + counts[r - 1];
+  const std::size_t total = rank == 0 ? static_cast<std::size_t>(offsets.back() + counts.back()) : 0;
+  std::vector<std::int64_t> gathered_ids(total);
+  MPI_Gatherv(ids.data(), n, MPI_INT64_T, gathered_ids.data(), counts.data(), offsets.data(), MPI_INT64_T, 0,
+              comm);
+  for (int& c : counts) c *= 3;
+  for (int& o : offsets) o *= 3;
+  std::vector<double> gathered(3 * total);
+  MPI_Gatherv(xyr.data(), 3 * n, MPI_DOUBLE, gathered.data(), counts.data(), offsets.data(), MPI_DOUBLE, 0,
+              comm);
+  std::vector<std::size_t> order(total);
+  for (std::size_t k = 0; k < total; ++k) order[k] = k;
+  std::sort(order.begin(), order.end(),
+            [&](std::size_t a, std::size_t b) { return gathered_ids[a] < gathered_ids[b]; });
+  all_ids.clear();
+  all_xyr.clear();
+  for (const std::size_t k : order) {
+    all_ids.push_back(gathered_ids[k]);
+    all_xyr.insert(all_xyr.end(), gathered.begin() + 3 * static_cast<std::ptrdiff_t>(k),
+                   gathered.begin() + 3 * static_cast<std::ptrdiff_t>(k) + 3);
+  }
+}
+
+}  // namespace
+
 CoupledParticles install_particles(const Config& cfg, CoupledSetup setup, lbm::Fluid& fluid,
                                    const core::Units& units) {
   CoupledParticles cp;
-  write_prepared_sample(setup.dem, fluid.decomposition().comm());
+  const MPI_Comm comm = fluid.decomposition().comm();
+  write_prepared_sample(setup.dem, comm);
   cp.system = std::shared_ptr<dem::DemSystem>(std::move(setup.dem.system));
+  cp.initial_particles = cp.system->particles().size();
+  const bool decomposed = setup.decomposed;
+  if (decomposed) {
+    // The lattice's boxes; ghosts reach as far as the DEM's interactions and the coverage of a disc that
+    // moves up to half the skin between rebuilds (hydraulic radius + 2 cells + the fractions' tolerance).
+    const dem::DemSystem& sys = *cp.system;
+    const double cover_reach = setup.params.hydraulic_radius_ratio * sys.particles().max_radius() +
+                               (2.0 + setup.params.cover_tolerance) * units.h + sys.params().skin;
+    const double reach = std::max(dem::interaction_reach(sys), cover_reach);
+    cp.exchange = std::make_shared<dem::ParticleExchange>(
+        comm, dem::RankGrid::from_decomposition(fluid.decomposition(), 0.0, 0.0, units.h), reach);
+    const dem::RankGrid& g = cp.exchange->grid();
+    setup.derived.push_back(
+        format("DEM decomposed over the lattice's %d x %d boxes (owner of the centre, "
+               "ghosts within %.4g m = %.3g cells; rank 0 gathers for output)",
+               g.columns(), g.rows(), reach, reach / units.h));
+  }
   int bad = 0;
   try {
-    cp.coupling = std::make_shared<coupling::ParticleCoupling>(fluid, *cp.system, units, setup.params);
+    cp.coupling =
+        std::make_shared<coupling::ParticleCoupling>(fluid, *cp.system, units, setup.params, cp.exchange);
   } catch (const std::invalid_argument&) {
     bad = 1;
   }
   int any_bad = 0;
-  MPI_Allreduce(&bad, &any_bad, 1, MPI_INT, MPI_MAX, fluid.decomposition().comm());
+  MPI_Allreduce(&bad, &any_bad, 1, MPI_INT, MPI_MAX, comm);
   if (any_bad) cfg.fail("particles.x", "a particle covers a cell of a pressure or velocity boundary");
   auto c = cp.coupling;
+  const std::shared_ptr<dem::ParticleExchange> ex = cp.exchange;
+  if (ex) {
+    const std::shared_ptr<dem::DemSystem> sys = cp.system;
+    cp.spread = [ex, sys, c] {
+      ex->distribute(*sys, false);
+      c->particles_changed();
+    };
+  }
   // A restart may bring fewer particles than the scene was built with (the outlet removed some).
   cp.after_restart.push_back(
       {"coupling_restart", run::Stage::Kind::kOther, [c](std::int64_t, double) { c->particles_changed(); }});
@@ -131,63 +198,101 @@ CoupledParticles install_particles(const Config& cfg, CoupledSetup setup, lbm::F
     auto log = std::make_shared<OutletLog>();
     cp.outlet_log = log;
     const std::shared_ptr<dem::DemSystem> sys = cp.system;
+    auto gone = std::make_shared<std::vector<std::int64_t>>();
     cp.outlet = [=](std::int64_t, double) {
+      // Every rank removes the particles it holds at the outlet, ghosts too (their positions are their
+      // owners'), so that no bond is left to a particle gone; each counts those it owned.
       log->last_ids.clear();
       log->last_masses.clear();
+      log->last_flags.clear();
+      gone->clear();
       const dem::ParticleStore& p = sys->particles();
       const dem::Vec2 e = o.b - o.a;
       for (std::size_t i = 0; i < p.size(); ++i) {
         const dem::Vec2 x{p.x[i], p.y[i]};
         const double t = std::clamp(dem::dot(x - o.a, e) / dem::norm2(e), 0.0, 1.0);
         if (dem::norm(x - (o.a + t * e)) < ratio * p.radius[i] + o.margin) {
+          gone->push_back(p.id[i]);
+          if (p.is_ghost(i)) continue;
           log->last_ids.push_back(p.id[i]);
           log->last_masses.push_back(p.mass[i]);
+          log->last_flags.push_back(p.flags[i]);
         }
       }
-      if (log->last_ids.empty()) return;
-      sys->remove_particles(log->last_ids);
+      int any = gone->empty() ? 0 : 1;
+      if (ex) MPI_Allreduce(MPI_IN_PLACE, &any, 1, MPI_INT, MPI_LOR, comm);
+      if (!any) return;
+      sys->remove_particles(*gone);
       log->removed += static_cast<std::int64_t>(log->last_ids.size());
+      if (ex) ex->rebuild(*sys);
       c->particles_changed();
     };
-    // The count removed so far, for the particle-count guard of a restarted run (with any analysis).
+    // The count removed so far (all ranks'), for the particle-count guard of a restarted run.
     cp.state.push_back({"outlet",
-                        [log] {
+                        [log, comm, decomposed] {
                           io::ArrayGroup g;
-                          g.int_scalars = {{"removed", log->removed}};
+                          g.int_scalars = {{"removed", log->total_removed(comm, decomposed)}};
                           return g;
                         },
-                        [log](const io::ArrayGroup& g) { log->removed = g.int_scalar("removed"); }});
+                        [log, decomposed](const io::ArrayGroup& g) {
+                          log->removed = !decomposed || core::is_root() ? g.int_scalar("removed") : 0;
+                        }});
   }
-  cp.state.push_back(run::dem_state_part(cp.system));
+  if (ex) {
+    // The whole state from every rank (rank 0's copy is written); a restart reads it on every rank and
+    // spreads it again, on any rank count.
+    const std::shared_ptr<dem::DemSystem> sys = cp.system;
+    cp.state.push_back({"dem", [sys, comm] { return run::dem_state_group(dem::gather_state(*sys, comm)); },
+                        [sys, ex](const io::ArrayGroup& g) {
+                          sys->restore(run::dem_state_from_group(g));
+                          ex->distribute(*sys, true);
+                        }});
+  } else {
+    cp.state.push_back(run::dem_state_part(cp.system));
+  }
   // With coupling.cover_tolerance > 0 a grain's fractions depend on where it was when they were last
   // computed: the checkpoint keeps those positions (by particle id), and a restart recomputes them there.
   {
     const std::shared_ptr<dem::DemSystem> sys = cp.system;
-    cp.state.push_back({"coverage",
-                        [c, sys]() {
-                          io::ArrayGroup g;
-                          const dem::ParticleStore& p = sys->particles();
-                          g.ints["id"] = std::vector<std::int64_t>(p.id.begin(), p.id.end());
-                          g.reals["xyr"] = c->coverage_positions();  // x, y, r per particle (lattice units)
-                          return g;
-                        },
-                        [c, sys](const io::ArrayGroup& g) {
-                          const dem::ParticleStore& p = sys->particles();
-                          const std::vector<std::int64_t>& id = g.integer("id");
-                          std::vector<double> xyr = g.real("xyr");
-                          if (id.size() != p.size() || xyr.size() != 3 * p.size() ||
-                              !std::equal(id.begin(), id.end(), p.id.begin()))
-                            throw std::invalid_argument(
-                                g.where + ": the particles differ from the checkpoint's DEM state");
-                          c->restore_coverage(std::move(xyr));
-                        }});
+    cp.state.push_back(
+        {"coverage",
+         [c, sys, comm, ex]() {
+           io::ArrayGroup g;
+           const dem::ParticleStore& p = sys->particles();
+           const std::vector<double> xyr = c->coverage_positions();
+           std::vector<std::int64_t> ids;
+           std::vector<double> owned;
+           for (std::size_t i = 0; i < p.size(); ++i) {
+             if (p.is_ghost(i)) continue;
+             ids.push_back(p.id[i]);
+             owned.insert(owned.end(), xyr.begin() + 3 * static_cast<std::ptrdiff_t>(i),
+                          xyr.begin() + 3 * static_cast<std::ptrdiff_t>(i) + 3);
+           }
+           if (ex) gather_by_id(comm, std::vector<std::int64_t>(ids), std::vector<double>(owned), ids, owned);
+           g.ints["id"] = std::move(ids);
+           g.reals["xyr"] = std::move(owned);  // x, y, r per particle (lattice units)
+           return g;
+         },
+         [c, sys, ex](const io::ArrayGroup& g) {
+           const dem::ParticleStore& p = sys->particles();
+           const std::vector<std::int64_t>& id = g.integer("id");
+           const std::vector<double>& xyr = g.real("xyr");
+           if (xyr.size() != 3 * id.size() ||
+               (!ex && (id.size() != p.size() || !std::equal(id.begin(), id.end(), p.id.begin()))))
+             throw std::invalid_argument(g.where + ": the particles differ from the checkpoint's DEM state");
+           c->restore_coverage(id, xyr);
+         }});
   }
-  // Particles with every field output (same step numbers), bond_breaks.csv kept current.
-  auto output = std::make_shared<run::ParticleOutput>(cfg.string("output.dir"), fluid.decomposition().comm());
+  // Particles with every field output (same step numbers), bond_breaks.csv kept current; decomposed, from
+  // the whole state gathered on rank 0.
+  auto output = std::make_shared<run::ParticleOutput>(cfg.string("output.dir"), comm);
   const std::shared_ptr<const dem::DemSystem> system = cp.system;
   cp.at_output.push_back({"particle_output", run::Stage::Kind::kOther, [=](std::int64_t step, double t) {
-                            output->write(*system, step, t);
-                            output->write_breaks(*system);
+                            const std::unique_ptr<dem::DemSystem> all =
+                                ex ? dem::gather_system(*system, comm) : nullptr;
+                            const dem::DemSystem& view = all ? *all : *system;
+                            output->write(view, step, t);
+                            output->write_breaks(view);
                           }});
   cp.after_restart.push_back({"particle_output_restart", run::Stage::Kind::kOther,
                               [=](std::int64_t, double t) { output->continue_after_restart(t); }});

@@ -573,12 +573,7 @@ std::shared_ptr<dem::ParticleExchange> spread_particles(const dem::DemSystem& sy
   const auto ny = static_cast<std::int64_t>(std::ceil((y1 - y0) / h));
   const parallel::Decomposition boxes(comm, std::max<std::int64_t>(nx, 1), std::max<std::int64_t>(ny, 1),
                                       false, false);
-  double bond_reach = 0.0;
-  if (sys.params().bond) {
-    const double delta_2 = std::abs(dem::BondModel(*sys.params().bond).delta_2());
-    for (const dem::Bond& b : sys.bonds()) bond_reach = std::max(bond_reach, delta_2 - b.rest_overlap);
-  }
-  const double reach = 2.0 * p.max_radius() + sys.params().skin + bond_reach;
+  const double reach = dem::interaction_reach(sys);
   return std::make_shared<dem::ParticleExchange>(comm, dem::RankGrid::from_decomposition(boxes, x0, y0, h),
                                                  reach);
 }

@@ -781,10 +781,11 @@ run::Analysis wellbore(const Config& cfg, FluidSceneInput& in, const CoupledPart
                  : in.loop.end_step;
   in.derived.push_back(format("wellbore: the whole schedule needs %lld steps (t = %.6g s)",
                               static_cast<long long>(planned), static_cast<double>(planned) * dt));
-  try {  // every rank holds the same particles: the same outcome everywhere
+  try {  // every rank holds the same particles (not yet spread): the same outcome everywhere
     return analysis::wellbore(
         in.wellbore, particles.system, particles.outlet_log, in.units, fluid,
-        [=](double t) { return side_pressure(0, t) - side_pressure(1, t); }, planned);
+        [=](double t) { return side_pressure(0, t) - side_pressure(1, t); }, planned,
+        particles.exchange != nullptr);
   } catch (const std::invalid_argument& e) {
     cfg.fail("analysis.cavity", e.what());
   }
@@ -836,6 +837,26 @@ Scene build_fluid_scene(const Config& cfg, FluidSceneInput in, MPI_Comm comm) {
   }
   run::Plan& plan = scene.plan;
   plan.analysis = make_analysis(cfg, in, fluid, particles ? &*particles : nullptr, positions);
+  if (particles) {
+    if (particles->spread) particles->spread();  // after the analysis has seen every particle
+    // How the DEM ran, and (decomposed) rank 0's share of the particle exchange (docs/model.md §9).
+    const std::shared_ptr<dem::ParticleExchange> ex = particles->exchange;
+    const std::shared_ptr<const coupling::ParticleCoupling> c = particles->coupling;
+    auto at_end = plan.analysis.at_end;
+    plan.analysis.at_end = [at_end, ex, c](double t, io::Summary& summary) {
+      if (at_end) at_end(t, summary);
+      summary.set("dem_parallel", ex ? "decomposed" : "replicated");
+      if (!ex) return;
+      const dem::ExchangeStats& x = ex->stats();
+      const double per_step = x.updates > 0 ? 1.0 / static_cast<double>(x.updates) : 0.0;
+      summary.set("dem_exchange_s", x.seconds);
+      summary.set("dem_exchange_rebuilds", x.reneighbours);
+      summary.set("dem_exchange_migrated", x.migrated);
+      summary.set("dem_exchange_neighbours", ex->neighbours().size());
+      summary.set("dem_exchange_messages_per_dem_step", static_cast<double>(x.messages) * per_step);
+      summary.set("dem_exchange_bytes_per_dem_step", static_cast<double>(x.bytes) * per_step);
+    };
+  }
   install_sponge(fluid, in);
   pieces.pressure_schedule = pressure_schedule(fluid, in, plan.analysis);
   pieces.boundary_ramp = boundary_ramp(fluid, in.ramp_time);
@@ -855,10 +876,12 @@ Scene build_fluid_scene(const Config& cfg, FluidSceneInput in, MPI_Comm comm) {
     // Particles held + removed by the outlet = the count built from input (a restart restores both).
     const std::shared_ptr<const dem::DemSystem> sys = particles->system;
     const std::shared_ptr<const OutletLog> log = particles->outlet_log;
-    const std::size_t initial = sys->particles().size();
+    const std::size_t initial = particles->initial_particles;
     const MPI_Comm c = comm;
-    monitor->add_check([sys, log, initial, c](std::int64_t step) {
-      return run::particle_count_check(*sys, c, initial, log ? log->removed : 0, step);
+    const bool decomposed = particles->exchange != nullptr;
+    monitor->add_check([sys, log, initial, c, decomposed](std::int64_t step) {
+      return run::particle_count_check(*sys, c, initial, log ? log->total_removed(c, decomposed) : 0, step,
+                                       decomposed);
     });
   }
   scene.monitor = std::move(monitor);

@@ -541,9 +541,9 @@ void add_dem_keys(core::Schema& s) {
              1, true));
   s.add(choice(
       "dem.parallel",
-      "DEM-only scenes: replicated (every rank integrates every grain) or decomposed (the rank whose "
-      "box holds a grain's centre owns it, with ghosts; bitwise the same particles; docs/model.md §9). "
-      "Coupled scenes are replicated",
+      "replicated (every rank integrates every grain) or decomposed (the rank whose box holds a grain's "
+      "centre owns it, with ghosts; in coupled scenes the boxes are the lattice's; bitwise the same "
+      "particles on any rank count; docs/model.md §9; coupled: analysis none or wellbore)",
       "\"replicated\"", {"replicated", "decomposed"}));
 
   // [walls]

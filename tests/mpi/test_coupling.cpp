@@ -299,6 +299,42 @@ TEST(Coupling, DenseFieldRestoredFromCachedPositionsEqualsTheOriginal) {
   EXPECT_GT(total, 0.0);
 }
 
+TEST(Coupling, SlotsVacatedAndPlacedGiveTheFieldOfTheDiscsHeld) {
+  // What the particle coupling does when grains migrate: a disc leaves (its slot is vacated) and the others
+  // arrive in a coverage with their fractions' places from elsewhere (place); the field is then that of a
+  // coverage that held those discs all along.
+  parallel::Decomposition dec(MPI_COMM_WORLD, kNx, kNy, true, true);
+  lbm::Fluid fluid = periodic_fluid(dec);
+  const auto w = coupling::Weighting::kNobleTorczynski;
+  lbm::SolidField a, b;
+  coupling::FieldCoverage original(4, dec.box(), fluid.grid(), w, kTau, 0.05, true, a);
+  std::vector<lbm::SolidCell> shared_a, shared_b;
+  for (int s = 0; s < 12; ++s) original.update(moving_discs(s), a, shared_a);
+  coupling::FieldCoverage slots(0, dec.box(), fluid.grid(), w, kTau, 0.05, true, b);
+  slots.resize(5, b);
+  std::vector<coupling::SolidDisc> five = moving_discs(3);
+  five.push_back({{16.0, 16.0, 4.0}, 0.0, 0.0, 0.0});  // a disc that then leaves
+  slots.update(five, b, shared_b);
+  slots.vacate(4);
+  for (std::size_t d = 0; d < 4; ++d) {
+    const coupling::Disc at = original.anchor(d);
+    slots.place(d, at.x, at.y, at.r);
+  }
+  five = moving_discs(12);
+  five.push_back({{0.0, 0.0, -1.0}, 0.0, 0.0, 0.0});  // empty slot
+  original.update(moving_discs(12), a, shared_a);
+  slots.update(five, b, shared_b);
+  EXPECT_EQ(a.code, b.code);
+  EXPECT_EQ(a.weight, b.weight);
+  EXPECT_EQ(a.runs, b.runs);
+  ASSERT_EQ(shared_a.size(), shared_b.size());
+  for (std::size_t k = 0; k < shared_a.size(); ++k) {
+    EXPECT_EQ(shared_a[k].cell, shared_b[k].cell);
+    EXPECT_EQ(shared_a[k].slots, shared_b[k].slots);
+    EXPECT_EQ(shared_a[k].slot[0].weight, shared_b[k].slot[0].weight);
+  }
+}
+
 TEST(Coupling, RunClassesFollowTheCellCodes) {
   // Each run of eight owned cells is classed by its codes: no solid, one solid's deep interior, one
   // solid's edge (with its interior lanes), two solids (named in SolidField::pairs) or more; the kernel

@@ -194,6 +194,53 @@ TEST(ParticleExchange, BondedBlockIsBitwiseTheOneRankRun) {
   }
 }
 
+/// Forward and reverse communication along the ghost lists (what the fluid coupling uses): after forward()
+/// every ghost holds its owner's values; after reverse_sum() every owner holds its own value plus one per
+/// ghost copy of it on other ranks, which the ranks' counts of their ghosts confirm.
+TEST(ParticleExchange, ForwardAndReverseFollowTheGhostLists) {
+  double dt = 0.0;
+  DemSystem sys = bonded_block(dt);
+  const std::size_t total = sys.particles().size();
+  dem::ParticleExchange exchange(MPI_COMM_WORLD, grid_of_world(), reach_of(sys.params(), 1e-3));
+  exchange.distribute(sys);
+  for (int step = 0; step < 300; ++step) sys.step(dt);  // some migration first
+  const dem::ParticleStore& p = sys.particles();
+  std::vector<double> v(2 * p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    v[2 * i] = p.is_ghost(i) ? -1.0 : 2.0 * static_cast<double>(p.id[i]);
+    v[2 * i + 1] = p.is_ghost(i) ? -1.0 : 0.5 + static_cast<double>(p.id[i]);
+  }
+  exchange.forward(v, 2);
+  long wrong = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    wrong += v[2 * i] == 2.0 * static_cast<double>(p.id[i]) ? 0 : 1;
+    wrong += v[2 * i + 1] == 0.5 + static_cast<double>(p.id[i]) ? 0 : 1;
+  }
+  EXPECT_EQ(sum(wrong), 0);
+  // Reverse: each copy adds 1 to its owner.
+  std::vector<double> ones(p.size(), 1.0);
+  exchange.reverse_sum(ones, 1);
+  std::vector<long> copies(total, 0), owned(total, 0);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const auto id = static_cast<std::size_t>(p.id[i]);
+    if (p.is_ghost(i)) {
+      ++copies[id];
+    } else {
+      owned[id] = static_cast<long>(ones[i]) - 1;
+    }
+  }
+  MPI_Allreduce(MPI_IN_PLACE, copies.data(), static_cast<int>(total), MPI_LONG, MPI_SUM, MPI_COMM_WORLD);
+  MPI_Allreduce(MPI_IN_PLACE, owned.data(), static_cast<int>(total), MPI_LONG, MPI_SUM, MPI_COMM_WORLD);
+  EXPECT_EQ(copies, owned);
+  long ghosts = 0;
+  for (long c : copies) ghosts += c;
+  int size = 1;
+  MPI_Comm_size(MPI_COMM_WORLD, &size);
+  if (size > 1) {
+    EXPECT_GT(ghosts, 0);
+  }
+}
+
 /// Two grains bonded across the first cut of the grid (x, else y), pulled apart by opposite forces of 45 N
 /// (the bond holds 50 N): the bond stretches past delta_1, softens and breaks while the grains have
 /// different owners; the break step and the force history are the one-rank run's.

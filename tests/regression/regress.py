@@ -658,41 +658,48 @@ def check_wellbore_small():
     expect(len(snaps) >= 2, f"tools/plot writes a snapshot per stage ({len(snaps)})")
 
 
+def particle_datasets(name, step):
+    """Every dataset of particles-STEP.h5 of run `name`, as bytes."""
+    with h5py.File(os.path.join(ARGS.work, name, f"particles-{step:08d}.h5"), "r") as h:
+        return {k: np.array(h[k]).tobytes() for k in h.keys() if isinstance(h[k], h5py.Dataset)}
+
+
 def check_wellbore_restart():
-    """wellbore-small.cfg, a restart across rank counts: 30000 steps straight on 2 ranks == 27500 steps +
-    checkpoint on 2 ranks, restarted on 3 ranks to 30000 (0.11-0.12 s, bonds breaking at the start of the
-    second stage): the erosion curve
-    (erosion_ratio, eroded and removed particles, broken bonds) of every check after the restart equal to
-    <= 1e-12 relative; the probe speeds are reported (the fluid force on a grain is summed in another order
-    on 3 ranks, the grains' collisions amplify that round-off, and with coupling.cover_tolerance a grain at
-    the tolerance may be recomputed in one run only; the checkpoint's "coverage" group makes the restart
-    recompute each grain where the straight run last did)."""
+    """wellbore-small.cfg with the DEM spread over the ranks (dem.parallel = "decomposed", docs/model.md §9),
+    9000 steps (27 bonds broken from step 4900 on): on 2 ranks with a checkpoint at step 7500, that checkpoint
+    continued on 3 ranks, and the replicated DEM on 1 rank give the same erosion curve (erosion_ratio,
+    eroded and removed particles, broken bonds) at every check and particle files and bond_breaks.csv bitwise
+    equal at the end; the decomposed run exchanges with neighbours (summary dem_exchange_*)."""
     cfg = inp("wellbore-small.cfg")
-    sets = ["run.check_interval=50", "output.interval=0", "output.final=false"]
-    code, _, _, _ = run(cfg, "wellbore-straight", ranks=2, sets=sets + ["run.steps=30000"])
-    expect(code == 0, "straight run to step 30000 exits 0")
-    code, _, _, _ = run(cfg, "wellbore-first", ranks=2,
-                        sets=sets + ["run.steps=27500", "output.checkpoint_interval=27500"])
-    checkpoint = os.path.join(ARGS.work, "wellbore-first", "checkpoint-27500.h5")
-    expect(code == 0 and os.path.exists(checkpoint), "first part exits 0 and writes checkpoint-27500.h5")
-    code, s, _, _ = run(cfg, "wellbore-second", ranks=3, sets=sets + ["run.steps=30000"],
-                        extra=["--restart", checkpoint])
-    expect(code == 0 and s["final_step"] == 30000, "restart on 3 ranks reaches step 30000")
-    a, b = series("wellbore-straight"), series("wellbore-second")
-    rows_a = {int(t): k for k, t in enumerate(a["step"])}
-    after = [(rows_a[int(t)], k) for k, t in enumerate(b["step"]) if 27500 < t <= 30000 and int(t) in rows_a]
-    expect(len(after) == 50, f"{len(after)} checks after the restart compared (50)")
-    worst = {}
-    for key in ("erosion_ratio", "eroded_particles", "removed_particles", "broken_bonds", "probe_a_speed_m_s",
-                "probe_b_speed_m_s"):
-        x = np.array([a[key][i] for i, _ in after])
-        y = np.array([b[key][k] for _, k in after])
-        worst[key] = float(np.max(np.abs(x - y) / np.maximum(np.abs(x), 1e-300))) if len(x) else math.nan
-    print("relative differences after the restart:", {k: f"{v:.3g}" for k, v in worst.items()})
-    for key in ("erosion_ratio", "eroded_particles", "removed_particles", "broken_bonds"):
-        expect(worst[key] <= 1e-12, f"{key} after the restart equal to {worst[key]:.2g} (<= 1e-12 relative)")
-    breaks = a["broken_bonds"][after[-1][0]] - a["broken_bonds"][after[0][0]]
-    expect(breaks > 0, f"bonds break in the compared window ({breaks:.0f})")
+    sets = ["run.check_interval=100", "output.interval=4500", "run.steps=9000"]
+    dec = sets + ["dem.parallel=decomposed"]
+    code, s2, _, _ = run(cfg, "wellbore-dec2", ranks=2, sets=dec + ["output.checkpoint_interval=7500"])
+    checkpoint = os.path.join(ARGS.work, "wellbore-dec2", "checkpoint-7500.h5")
+    expect(code == 0 and os.path.exists(checkpoint) and s2["dem_parallel"] == "decomposed",
+           "decomposed on 2 ranks to step 9000 exits 0 and writes checkpoint-7500.h5")
+    expect(s2["dem_exchange_neighbours"] == 1 and s2["dem_exchange_rebuilds"] > 1,
+           f"2 ranks: one neighbour, the ghosts rebuilt {s2['dem_exchange_rebuilds']} times")
+    code, s1, _, _ = run(cfg, "wellbore-rep1", ranks=1, sets=sets + ["dem.parallel=replicated"])
+    expect(code == 0 and s1["dem_parallel"] == "replicated", "replicated on 1 rank exits 0")
+    code, s3, _, _ = run(cfg, "wellbore-dec3", ranks=3, sets=dec, extra=["--restart", checkpoint])
+    expect(code == 0 and s3["final_step"] == 9000, "the checkpoint continued on 3 ranks reaches step 9000")
+    ref = series("wellbore-rep1")
+    expect(ref["broken_bonds"][-1] >= 20, f"bonds break ({ref['broken_bonds'][-1]:.0f})")
+    for name, label in (("wellbore-dec2", "2 ranks"), ("wellbore-dec3", "3 ranks from the checkpoint")):
+        got = series(name)
+        rows = {int(t): k for k, t in enumerate(got["step"])}
+        first = 0 if name == "wellbore-dec2" else 7500
+        pairs = [(k, rows.get(int(t))) for k, t in enumerate(ref["step"]) if t > first]
+        same = len(pairs) > 0 and all(j is not None for _, j in pairs)
+        for key in ("erosion_ratio", "eroded_particles", "removed_particles", "broken_bonds"):
+            same = same and all(ref[key][i] == got[key][j] for i, j in pairs)
+        expect(same, f"{label}: the erosion curve equals the replicated 1-rank run's at all {len(pairs)} checks")
+        a, b = particle_datasets("wellbore-rep1", 9000), particle_datasets(name, 9000)
+        expect(a.keys() == b.keys() and all(a[k] == b[k] for k in a),
+               f"{label}: particles-00009000.h5 bitwise the replicated 1-rank run's ({len(a)} datasets)")
+        with open(os.path.join(ARGS.work, "wellbore-rep1", "bond_breaks.csv")) as f, \
+                open(os.path.join(ARGS.work, name, "bond_breaks.csv")) as g:
+            expect(f.read() == g.read(), f"{label}: bond_breaks.csv equal")
 
 
 def check_moving_disc_galilean():

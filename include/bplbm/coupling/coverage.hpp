@@ -54,6 +54,9 @@ const char* interior_rule_name(InteriorRule rule);  // kInteriorRules' name
 struct SolidDisc {
   Disc disc;
   double ux = 0.0, uy = 0.0, omega = 0.0;
+  /// Orders the shares of a cell with equal fractions (the particle's global id where the solids are
+  /// particles), so that a cell does not depend on where its discs sit in the list.
+  std::int64_t key = 0;
 };
 
 /// covered_cells() clipped to the owned box (global cell indices; empty ranges where they do not meet).
@@ -165,5 +168,10 @@ std::vector<SolidForce> solid_forces(const std::vector<lbm::SolidCell>& cells,
 std::vector<SolidForce> solid_forces(const lbm::SolidField& field, const std::vector<lbm::SolidCell>& cells,
                                      const std::vector<SolidDisc>& discs, const parallel::Box& box,
                                      const lbm::LocalGrid& grid, MPI_Comm comm);
+/// This rank's part of it, not reduced: (fx, fy, torque) per disc, 3 values each, each cell's share rounded
+/// (lbm/momentum_rounding.hpp) so that parts add up exactly in any order. Not collective.
+std::vector<double> local_solid_forces(const lbm::SolidField& field, const std::vector<lbm::SolidCell>& cells,
+                                       const std::vector<SolidDisc>& discs, const parallel::Box& box,
+                                       const lbm::LocalGrid& grid);
 
 }  // namespace bplbm::coupling

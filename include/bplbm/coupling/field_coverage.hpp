@@ -22,7 +22,20 @@ class FieldCoverage {
   FieldCoverage(std::size_t solids, const parallel::Box& box, const lbm::LocalGrid& grid, Weighting weighting,
                 double tau, double tolerance, bool interior, lbm::SolidField& field);
 
-  /// Brings `field` up to date with `discs` (the same count as at construction) and puts the cells of
+  /// Slots for `solids` discs (at least as many as now): the new slots are empty.
+  void resize(std::size_t solids, lbm::SolidField& field);
+  std::size_t solids() const { return cache_.size(); }
+  /// Empties slot `d` (its disc left): its cells are freed at once, the field is brought up to date by
+  /// the next update().
+  void vacate(std::size_t d);
+  /// Computes slot `d`'s fractions at (x, y, r) (lattice units; r < 0: none yet), as if update() had last
+  /// computed them there: for a disc that arrives with the place its fractions were computed elsewhere.
+  void place(std::size_t d, double x, double y, double r);
+  /// Where slot `d`'s fractions were last computed (r < 0: not yet, or empty).
+  Disc anchor(std::size_t d) const { return {cache_[d].x, cache_[d].y, cache_[d].r}; }
+
+  /// Brings `field` up to date with `discs` (one per slot; a disc of radius < 0 is an empty slot, whose
+  /// cells are freed) and puts the cells of
   /// several discs into `shared` (cleared first, in cell order); the field's momentum is zeroed. Shares
   /// beyond lbm::SolidCell::kSlots are dropped and counted in `dropped`.
   void update(const std::vector<SolidDisc>& discs, lbm::SolidField& field,

@@ -1,17 +1,28 @@
 // Two-way coupling of moving particles with the fluid (docs/model.md §5.8): before each lattice step the
 // discs' cells are re-covered with their current positions and rigid-body velocities (partially saturated
 // cells); after it the momentum the cells gave the solids becomes each disc's external force and torque, and
-// the DEM advances over the lattice step in `substeps` steps. The DEM is replicated (every rank holds every
-// disc, see run/monitor.hpp); the forces are summed over the ranks, so every rank integrates the same forces
-// and keeps the same particle state.
+// the DEM advances over the lattice step in `substeps` steps.
+//
+// The DEM is replicated (every rank holds every disc; the per-disc sums are reduced over all ranks) or
+// spread by a dem::ParticleExchange (docs/model.md §9): then each rank covers its owned and ghost discs,
+// and each ghost's sums go back to its owner along the ghost lists (neighbour messages only). Each cell's
+// momentum is rounded to a multiple of 2^-44 (lbm/momentum_rounding.hpp), so the sums are exact in any
+// order and the particle state is bitwise the same on any rank count. The coverage keeps one slot per disc
+// held, by global id, so that discs arriving, leaving or removed change only their own cells; a ghost that
+// arrives brings the place its fractions were last computed (coupling.cover_tolerance) from its owner.
 #pragma once
 
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <unordered_map>
 #include <vector>
 
 #include "bplbm/core/units.hpp"
 #include "bplbm/coupling/coverage.hpp"
 #include "bplbm/coupling/field_coverage.hpp"
 #include "bplbm/dem/dem_system.hpp"
+#include "bplbm/dem/particle_exchange.hpp"
 #include "bplbm/lbm/fluid.hpp"
 
 namespace bplbm::coupling {
@@ -30,8 +41,11 @@ struct ParticleCouplingParams {
 class ParticleCoupling {
  public:
   /// Every particle of `system` is coupled (moving). Covers the fluid's cells at once. Collective.
+  /// `exchange`: the system is spread over the ranks by it (null: replicated). It may be distributed after
+  /// construction; particles_changed() then follows it.
   ParticleCoupling(lbm::Fluid& fluid, dem::DemSystem& system, const core::Units& units,
-                   const ParticleCouplingParams& params);
+                   const ParticleCouplingParams& params,
+                   std::shared_ptr<dem::ParticleExchange> exchange = nullptr);
   ~ParticleCoupling();
   ParticleCoupling(const ParticleCoupling&) = delete;
   ParticleCoupling& operator=(const ParticleCoupling&) = delete;
@@ -42,43 +56,62 @@ class ParticleCoupling {
   /// cover() for the time loop: collective where the lattice has pressure or velocity nodes, throwing
   /// core::Error (exit 1) on every rank, naming `step`, when a disc covers one of them.
   void cover_checked(std::int64_t step);
-  /// After lattice step `step`: the fluid's force and torque on each disc into fx_ext, fy_ext, torque_ext
-  /// [N, N m], then substeps DEM steps. Collective. Throws core::Error with exit code 3 (on every rank: the
-  /// forces are reduced and the DEM is replicated) when a fluid force is not finite, or when afterwards a
-  /// particle's state is not finite or an overlap exceeds max_overlap_ratio, naming the step and particle.
+  /// After lattice step `step`: the fluid's force and torque on each owned disc into fx_ext, fy_ext,
+  /// torque_ext [N, N m], then substeps DEM steps. Collective. Throws core::Error with exit code 3 on every
+  /// rank when a fluid force is not finite, or when afterwards a particle's state is not finite or an overlap
+  /// exceeds max_overlap_ratio, naming the step and particle.
   void exchange_and_advance(std::int64_t step);
 
-  /// After particles were added or removed between steps: the coverage and the force arrays follow the
-  /// system's particles (the next cover() sees them). Not collective.
+  /// After particles were added, removed or spread between steps: the coverage follows the system's
+  /// particles by id (the next cover() sees them). After restore_coverage(): every disc's fractions are
+  /// computed where the checkpoint says. Collective where decomposed.
   void particles_changed();
 
-  /// Where the coverage last computed each disc's fractions (FieldCoverage::cached_positions()), for a
-  /// checkpoint; restore_coverage() hands them back at a restart, and the next particles_changed() (the
-  /// restart's) computes the fractions there, so that the run goes on as if it had not stopped.
-  std::vector<double> coverage_positions() const { return coverage_.cached_positions(); }
-  void restore_coverage(std::vector<double> xyr) { restored_ = std::move(xyr); }
+  /// Where the coverage last computed each held disc's fractions: x, y, r per particle in local order
+  /// (lattice units; r < 0: not yet), for a checkpoint; restore_coverage() hands them back by id at a
+  /// restart, and the next particles_changed() (the restart's) computes the fractions there, so that the run
+  /// goes on as if it had not stopped.
+  std::vector<double> coverage_positions() const;
+  void restore_coverage(const std::vector<std::int64_t>& ids, const std::vector<double>& xyr);
 
-  /// The discs as the fluid saw them in the last cover() (lattice units).
-  const std::vector<SolidDisc>& discs() const { return discs_; }
-  /// Fluid force [N] and torque [N m] on each disc from the last exchange_and_advance().
+  /// Fluid force [N] and torque [N m] on each held disc (local order) from the last exchange_and_advance()
+  /// (ghosts: this rank's cells only).
   const std::vector<SolidForce>& fluid_forces() const { return forces_si_; }
   const FieldCoverage& coverage() const { return coverage_; }
   double dem_time_step() const { return dt_dem_; }
+  const std::shared_ptr<dem::ParticleExchange>& exchange() const { return exchange_; }
 
  private:
+  /// The held particles' discs into their slots (lattice units, hydraulic radius).
   void update_discs();
+  /// Gives every held particle a slot, keeping those of particles still held and freeing the others'.
+  /// `forward`: ghosts new here take their fractions' place from the owner (collective).
+  void assign_slots(bool forward);
+  /// Throws core::Error (exit 3) on every rank if `message` is not empty on some rank (the lowest such
+  /// rank's message). Collective where decomposed.
+  void agree_unstable(const std::string& message) const;
 
   lbm::Fluid& fluid_;
   dem::DemSystem& system_;
   core::Units units_;
   ParticleCouplingParams params_;
+  std::shared_ptr<dem::ParticleExchange> exchange_;
   double dt_dem_;
   bool open_sides_ = false;  // the lattice has Zou-He nodes somewhere (same on every rank)
   lbm::SolidField field_;    // the discs' cells as the lattice reads them (the fluid points at it)
   FieldCoverage coverage_;
   std::vector<lbm::SolidCell> shared_;  // scratch: cells of several discs
-  std::vector<double> restored_;  // cached positions from a checkpoint, for the next particles_changed()
+  // Slots: per held particle (local order) its slot; per slot the id held (-1: free) and its disc.
+  std::vector<std::int32_t> slot_of_;
+  std::vector<std::int64_t> id_of_slot_;
+  std::vector<std::int32_t> free_slots_;
+  std::unordered_map<std::int64_t, std::int32_t> slot_by_id_;
   std::vector<SolidDisc> discs_;
+  std::uint64_t layout_ = ~std::uint64_t{0};  // the system's layout the slots follow
+  std::uint64_t epoch_ = 0;                   // the exchange's epoch the slots follow
+  // Fractions' places from a checkpoint (by id), for the next particles_changed().
+  std::unordered_map<std::int64_t, std::array<double, 3>> restored_;
+  std::vector<double> sums_, local_;  // scratch: per slot and per held particle, 3 each
   std::vector<SolidForce> forces_si_;
 };
 

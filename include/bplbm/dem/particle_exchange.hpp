@@ -11,6 +11,7 @@
 #include <mpi.h>
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -87,6 +88,22 @@ class ParticleExchange final : public Halo {
   void update(DemSystem& sys) override;
   /// Collective: migrates and rebuilds the ghosts now (after particles were removed or changed by hand).
   void rebuild(DemSystem& sys);
+  /// Collective: sends the owned particles' positions and velocities to their ghosts now (after the last
+  /// kick of a step, so that the ghosts' velocities are those of the step's end too).
+  void refresh(DemSystem& sys) {
+    if (grid_.size() > 1) refresh_ghosts(sys);
+  }
+
+  // Communication of per-particle values along the ghost lists (LAMMPS' forward and reverse
+  // communication): `values` holds `width` doubles per local particle, in local order.
+  /// Collective: each ghost's values become its owner's.
+  void forward(std::vector<double>& values, int width);
+  /// Collective: each ghost's values are added to its owner's (the ghosts' entries are left as they are).
+  /// The owner adds the contributions in the order of its neighbours.
+  void reverse_sum(std::vector<double>& values, int width);
+  /// Counts the rebuilds of the ghost lists (distribute(), rebuild() and the reneighbouring steps of
+  /// update()): the same on every rank; local indices keep their meaning while it does not change.
+  std::uint64_t epoch() const { return epoch_; }
 
   const RankGrid& grid() const { return grid_; }
   double reach() const { return reach_; }
@@ -122,6 +139,7 @@ class ParticleExchange final : public Halo {
   std::vector<Ghosts> ghosts_;  // by neighbour
   std::vector<std::vector<char>> send_buffers_, recv_buffers_;
   ExchangeStats stats_;
+  std::uint64_t epoch_ = 0;
 };
 
 /// Collective: the whole state of a system spread by a ParticleExchange, on `root` (empty elsewhere), as a
@@ -129,5 +147,12 @@ class ParticleExchange final : public Halo {
 /// order), the failures in the order they happened (by step, then by ids). Particle outputs, series and
 /// checkpoints are made from it.
 DemState gather_state(const DemSystem& sys, MPI_Comm comm, int root = 0);
+/// Collective: gather_state() restored into a system with the same parameters and walls, on `root` (null
+/// elsewhere), for outputs made as on one rank.
+std::unique_ptr<DemSystem> gather_system(const DemSystem& sys, MPI_Comm comm, int root = 0);
+
+/// The ghost reach a system's own interactions need: 2 r_max + the Verlet skin + the longest a bond of
+/// it gets before it breaks [m].
+double interaction_reach(const DemSystem& sys);
 
 }  // namespace bplbm::dem

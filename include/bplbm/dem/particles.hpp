@@ -21,6 +21,9 @@ enum ParticleFlag : std::uint32_t {
   kGhost = 1u << 0,
   /// Kinematic: moves with its prescribed velocity and angular velocity; forces do not change them.
   kFixed = 1u << 1,
+  /// A mark a scene's analysis sets (the wellbore's eroded grains): travels with the particle between ranks
+  /// and into checkpoints; the DEM ignores it.
+  kMarked = 1u << 2,
 };
 
 /// Initial state of one disc.

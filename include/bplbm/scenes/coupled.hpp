@@ -1,8 +1,10 @@
 // Moving particles in a fluid scene (scene.type = "coupled", docs/model.md §5, §6): the DEM of [particles],
-// [contact], [bond] and [dem], replicated on every rank, coupled both ways to the lattice by the stages of
-// coupling::ParticleCoupling, and the settling analysis (analysis.type = "settling").
+// [contact], [bond] and [dem], replicated on every rank or spread over them (dem.parallel), coupled both ways
+// to the lattice by the stages of coupling::ParticleCoupling, and the settling analysis (analysis.type =
+// "settling").
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -33,6 +35,7 @@ struct CoupledSetup {
   DemSystemBuild dem;
   coupling::ParticleCouplingParams params;
   Outlet outlet;
+  bool decomposed = false;  // dem.parallel = "decomposed"
   std::vector<std::string> derived, warnings;
 };
 
@@ -46,6 +49,10 @@ CoupledSetup read_coupled(const core::Config& cfg, const core::Units& units, dou
 struct CoupledParticles {
   std::shared_ptr<dem::DemSystem> system;
   std::shared_ptr<coupling::ParticleCoupling> coupling;
+  std::shared_ptr<dem::ParticleExchange> exchange;  // dem.parallel = "decomposed"; else null
+  std::size_t initial_particles = 0;                // built from input, on all ranks together
+  // Decomposed: spreads the particles over the ranks (collective; after the analysis has seen them all).
+  std::function<void()> spread;
   run::StageFn outlet;                    // coupling.outlet: grains at the outlet removed; else empty
   std::shared_ptr<OutletLog> outlet_log;  // what the outlet removed (null without one)
   // "particle_output" (particles-STEP.h5, particles.xmf, bond_breaks.csv) with every field output;
@@ -55,7 +62,8 @@ struct CoupledParticles {
   std::vector<run::StatePart> state;
 };
 
-/// Covers the fluid with the particles and returns what the time step needs of them. Collective; throws
+/// Covers the fluid with the particles and returns what the time step needs of them; every rank still
+/// holds every particle until `spread` is called. Collective; throws
 /// core::InputError naming particles.x when a disc covers a pressure or velocity boundary node.
 CoupledParticles install_particles(const core::Config& cfg, CoupledSetup setup, lbm::Fluid& fluid,
                                    const core::Units& units);
