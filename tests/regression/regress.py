@@ -658,7 +658,7 @@ def check_wellbore_small():
     expect(len(snaps) >= 2, f"tools/plot writes a snapshot per stage ({len(snaps)})")
 
 
-def particle_datasets(name, step):
+def particle_file_bytes(name, step):
     """Every dataset of particles-STEP.h5 of run `name`, as bytes."""
     with h5py.File(os.path.join(ARGS.work, name, f"particles-{step:08d}.h5"), "r") as h:
         return {k: np.array(h[k]).tobytes() for k in h.keys() if isinstance(h[k], h5py.Dataset)}
@@ -666,7 +666,7 @@ def particle_datasets(name, step):
 
 def check_wellbore_restart():
     """wellbore-small.cfg with the DEM spread over the ranks (dem.parallel = "decomposed", docs/model.md §9),
-    9000 steps (27 bonds broken from step 4900 on): on 2 ranks with a checkpoint at step 7500, that checkpoint
+    9000 steps (27 bonds broken from step 4900 on; the grains move too little to change owner yet): on 2 ranks with a checkpoint at step 7500, that checkpoint
     continued on 3 ranks, and the replicated DEM on 1 rank give the same erosion curve (erosion_ratio,
     eroded and removed particles, broken bonds) at every check and particle files and bond_breaks.csv bitwise
     equal at the end; the decomposed run exchanges with neighbours (summary dem_exchange_*)."""
@@ -677,8 +677,10 @@ def check_wellbore_restart():
     checkpoint = os.path.join(ARGS.work, "wellbore-dec2", "checkpoint-7500.h5")
     expect(code == 0 and os.path.exists(checkpoint) and s2["dem_parallel"] == "decomposed",
            "decomposed on 2 ranks to step 9000 exits 0 and writes checkpoint-7500.h5")
-    expect(s2["dem_exchange_neighbours"] == 1 and s2["dem_exchange_rebuilds"] > 1,
-           f"2 ranks: one neighbour, the ghosts rebuilt {s2['dem_exchange_rebuilds']} times")
+    expect(s2["dem_exchange_neighbours"] == 1 and s2["dem_exchange_messages_per_dem_step"] > 1.0,
+           f"2 ranks: one neighbour, {s2['dem_exchange_messages_per_dem_step']:.2f} messages per DEM step (a "
+           f"ghost refresh per sub-step, and per lattice step the forces sent back and the end-of-step "
+           f"velocities), the ghosts built {s2['dem_exchange_rebuilds']} time(s)")
     code, s1, _, _ = run(cfg, "wellbore-rep1", ranks=1, sets=sets + ["dem.parallel=replicated"])
     expect(code == 0 and s1["dem_parallel"] == "replicated", "replicated on 1 rank exits 0")
     code, s3, _, _ = run(cfg, "wellbore-dec3", ranks=3, sets=dec, extra=["--restart", checkpoint])
@@ -694,7 +696,7 @@ def check_wellbore_restart():
         for key in ("erosion_ratio", "eroded_particles", "removed_particles", "broken_bonds"):
             same = same and all(ref[key][i] == got[key][j] for i, j in pairs)
         expect(same, f"{label}: the erosion curve equals the replicated 1-rank run's at all {len(pairs)} checks")
-        a, b = particle_datasets("wellbore-rep1", 9000), particle_datasets(name, 9000)
+        a, b = particle_file_bytes("wellbore-rep1", 9000), particle_file_bytes(name, 9000)
         expect(a.keys() == b.keys() and all(a[k] == b[k] for k in a),
                f"{label}: particles-00009000.h5 bitwise the replicated 1-rank run's ({len(a)} datasets)")
         with open(os.path.join(ARGS.work, "wellbore-rep1", "bond_breaks.csv")) as f, \
