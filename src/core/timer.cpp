@@ -18,4 +18,10 @@ std::vector<double> StageTimers::max_over(MPI_Comm comm) const {
   return result;
 }
 
+std::vector<double> StageTimers::min_over(MPI_Comm comm) const {
+  std::vector<double> result(seconds_.size(), 0.0);
+  MPI_Allreduce(seconds_.data(), result.data(), static_cast<int>(seconds_.size()), MPI_DOUBLE, MPI_MIN, comm);
+  return result;
+}
+
 }  // namespace bplbm::core

@@ -278,6 +278,7 @@ void TimeLoop::write_summary(const std::string& status, int exit_code, const std
   summary_written_ = true;
   const MPI_Comm comm = monitor_.comm();
   const std::vector<double> stage = timers_.max_over(comm);
+  const std::vector<double> stage_min = timers_.min_over(comm);
   int ranks = 1;
   MPI_Comm_size(comm, &ranks);
   // Load balance: the work of this rank is the time of its local compute stages (no communication inside).
@@ -292,13 +293,14 @@ void TimeLoop::write_summary(const std::string& status, int exit_code, const std
   if (peak > 0.0) summary_.set("memory_peak_mib", peak / (1024.0 * 1024.0));
   if (settings_.memory_estimate_bytes > 0.0)
     summary_.set("memory_estimate_mib", settings_.memory_estimate_bytes / (1024.0 * 1024.0));
-  io::on_root(comm,
-              [&] { write_summary_file(status, exit_code, message, ranks, work_max, work_sum, stage); });
+  io::on_root(comm, [&] {
+    write_summary_file(status, exit_code, message, ranks, work_max, work_sum, stage, stage_min);
+  });
 }
 
 void TimeLoop::write_summary_file(const std::string& status, int exit_code, const std::string& message,
                                   int ranks, double work_max, double work_sum,
-                                  const std::vector<double>& stage) {
+                                  const std::vector<double>& stage, const std::vector<double>& stage_min) {
   const std::int64_t steps = step_ - start_step_;
   summary_.set("work_max_s", work_max);
   summary_.set("work_mean_s", work_sum / ranks);
@@ -316,7 +318,12 @@ void TimeLoop::write_summary_file(const std::string& status, int exit_code, cons
   // The rates of the time loop without its output (the io time inside the loop: the first and the final
   // outputs, written before and after it, are not part of it).
   monitor_.summarise(summary_, compute_seconds(), steps);
-  for (std::size_t s = 0; s < stage.size(); ++s) summary_.set("time_" + timers_.names()[s] + "_s", stage[s]);
+  // Each stage's time, the largest over the ranks; where ranks > 1 also the smallest (a stage that
+  // communicates holds the wait of the faster ranks for the slowest: its smallest time is about its cost).
+  for (std::size_t s = 0; s < stage.size(); ++s) {
+    summary_.set("time_" + timers_.names()[s] + "_s", stage[s]);
+    if (ranks > 1) summary_.set("min_time_" + timers_.names()[s] + "_s", stage_min[s]);
+  }
   summary_.write(settings_.output_dir + "/summary.json");
 }
 

@@ -8,7 +8,8 @@
 
 namespace bplbm::core {
 
-/// Accumulates wall time per named stage on this rank. Not thread-safe; not collective except max_over().
+/// Accumulates wall time per named stage on this rank. Not thread-safe; not collective except max_over()
+/// and min_over().
 class StageTimers {
  public:
   /// Returns the index of a stage, creating it on first use (call in setup, not in the time loop).
@@ -20,6 +21,9 @@ class StageTimers {
   double seconds(int stage) const { return seconds_[stage]; }
   /// Seconds per stage, maximum over the ranks of `comm` (collective).
   std::vector<double> max_over(MPI_Comm comm) const;
+  /// Each stage's smallest time over the ranks (the rank that waited least: about the stage's own cost where
+  /// the others wait in it for the slowest). Collective.
+  std::vector<double> min_over(MPI_Comm comm) const;
 
  private:
   std::vector<std::string> names_;

@@ -78,7 +78,8 @@ class TimeLoop {
  private:
   void run_stages(const std::vector<Stage>& stages, const std::vector<int>& ids, std::int64_t step);
   void write_summary_file(const std::string& status, int exit_code, const std::string& message, int ranks,
-                          double work_max, double work_sum, const std::vector<double>& stage);  // rank 0
+                          double work_max, double work_sum, const std::vector<double>& stage,
+                          const std::vector<double>& stage_min);  // rank 0
   void write_output(bool failed = false, bool unstable = false);
   void write_checkpoint();
   void check_and_record(bool check_step);
