@@ -964,7 +964,8 @@ void check_restart_compatible(const Config& cfg, const std::string& saved_config
           "particles.", "contact.", "bond.", "dem.", "walls.", "preparation."}) {
       physics = physics || n.rfind(section, 0) == 0;
     }
-    if (!physics) continue;
+    // How the DEM runs over the ranks, not what it computes (both modes give the same particles).
+    if (!physics || n == "dem.parallel") continue;
     const std::string was = saved.value_text(n), now = cfg.value_text(n);
     if (was == now) continue;
     differences += format("\n  %s: key '%s' is %s in the checkpoint but %s here", path.c_str(), n.c_str(),
@@ -974,7 +975,7 @@ void check_restart_compatible(const Config& cfg, const std::string& saved_config
     throw core::InputError(
         "--restart: the checkpoint was written with other physics; a restart must keep "
         "[scene], [domain], [fluid], [time], [boundary.*], [obstacles], [coupling], [sponge], "
-        "[particles], [contact], [bond], [dem], [walls] and [preparation] as they were:" +
+        "[particles], [contact], [bond], [dem] (but dem.parallel), [walls] and [preparation] as they were:" +
         differences);
   }
 }

@@ -666,10 +666,11 @@ def particle_file_bytes(name, step):
 
 def check_wellbore_restart():
     """wellbore-small.cfg with the DEM spread over the ranks (dem.parallel = "decomposed", docs/model.md §9),
-    9000 steps (27 bonds broken from step 4900 on; the grains move too little to change owner yet): on 2 ranks with a checkpoint at step 7500, that checkpoint
-    continued on 3 ranks, and the replicated DEM on 1 rank give the same erosion curve (erosion_ratio,
-    eroded and removed particles, broken bonds) at every check and particle files and bond_breaks.csv bitwise
-    equal at the end; the decomposed run exchanges with neighbours (summary dem_exchange_*)."""
+    9000 steps (27 bonds broken from step 4900 on; the grains move too little to change owner yet): on 2
+    ranks with a checkpoint at step 7500, that checkpoint continued on 3 ranks and, replicated, on 1 rank,
+    and the replicated DEM on 1 rank give the same erosion curve (erosion_ratio, eroded and removed
+    particles, broken bonds) at every check, and particle files and bond_breaks.csv bitwise equal at the
+    end; the decomposed run exchanges with its neighbour only (summary dem_exchange_*)."""
     cfg = inp("wellbore-small.cfg")
     sets = ["run.check_interval=100", "output.interval=4500", "run.steps=9000"]
     dec = sets + ["dem.parallel=decomposed"]
@@ -685,12 +686,17 @@ def check_wellbore_restart():
     expect(code == 0 and s1["dem_parallel"] == "replicated", "replicated on 1 rank exits 0")
     code, s3, _, _ = run(cfg, "wellbore-dec3", ranks=3, sets=dec, extra=["--restart", checkpoint])
     expect(code == 0 and s3["final_step"] == 9000, "the checkpoint continued on 3 ranks reaches step 9000")
+    # dem.parallel is not physics: the decomposed run's checkpoint continues replicated too.
+    code, s4, _, _ = run(cfg, "wellbore-rep-from-dec", ranks=1, sets=sets + ["dem.parallel=replicated"],
+                         extra=["--restart", checkpoint])
+    expect(code == 0 and s4["final_step"] == 9000, "the checkpoint continued replicated on 1 rank reaches step 9000")
     ref = series("wellbore-rep1")
     expect(ref["broken_bonds"][-1] >= 20, f"bonds break ({ref['broken_bonds'][-1]:.0f})")
-    for name, label in (("wellbore-dec2", "2 ranks"), ("wellbore-dec3", "3 ranks from the checkpoint")):
+    for name, label in (("wellbore-dec2", "2 ranks"), ("wellbore-dec3", "3 ranks from the checkpoint"),
+                        ("wellbore-rep-from-dec", "replicated on 1 rank from the checkpoint")):
         got = series(name)
         rows = {int(t): k for k, t in enumerate(got["step"])}
-        first = 0 if name == "wellbore-dec2" else 7500
+        first = 0 if name == "wellbore-dec2" else 7500  # a restart's series.csv starts after its checkpoint
         pairs = [(k, rows.get(int(t))) for k, t in enumerate(ref["step"]) if t > first]
         same = len(pairs) > 0 and all(j is not None for _, j in pairs)
         for key in ("erosion_ratio", "eroded_particles", "removed_particles", "broken_bonds"):
