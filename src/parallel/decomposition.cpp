@@ -2,8 +2,10 @@
 
 #include <petscdmda.h>
 
+#include <algorithm>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "bplbm/core/error.hpp"
 #include "bplbm/core/log.hpp"
@@ -37,6 +39,24 @@ void read_count_option(const char* name, PetscInt& value, PetscBool& set) {
     throw core::InputError(std::string("PETSc option ") + name + " '" + given +
                            "': expected a whole number of ranks (>= 1)");
   value = static_cast<PetscInt>(n);
+}
+
+/// Columns per part when `n` columns are cut into `parts` with every cut at the multiple of `align` nearest
+/// the even split; empty when that leaves a part with no column (a lattice too narrow for it).
+std::vector<PetscInt> aligned_parts(PetscInt n, PetscInt parts, PetscInt align) {
+  std::vector<PetscInt> sizes;
+  PetscInt last = 0;
+  for (PetscInt i = 1; i <= parts; ++i) {
+    PetscInt cut = n;
+    if (i < parts) {
+      const double even = static_cast<double>(i) * static_cast<double>(n) / static_cast<double>(parts);
+      cut = align * static_cast<PetscInt>(even / static_cast<double>(align) + 0.5);
+    }
+    if (cut <= last || cut > n) return {};
+    sizes.push_back(cut - last);
+    last = cut;
+  }
+  return sizes;
 }
 
 }  // namespace
@@ -79,6 +99,30 @@ Decomposition::Decomposition(MPI_Comm comm, std::int64_t nx, std::int64_t ny, bo
         "DMDACreate2d");
   if (use_options) check(DMSetFromOptions(da), "DMSetFromOptions");
   check(DMSetUp(da), "DMSetUp");
+
+  // The field kernel takes a row in runs of kColumnAlign cells from the box's first column, and a cell near
+  // a grain rounds by its place in the run (docs/rank-invariance.md). Cutting the columns at multiples of
+  // kColumnAlign puts every cell at the same place on every rank count, so the fluid is bitwise the 1-rank
+  // fluid. PETSc chose the process grid above (honouring -da_processors_*); only the x ranges move, by at
+  // most kColumnAlign / 2 columns per cut, and only where the lattice is wide enough.
+  constexpr PetscInt kColumnAlign = 8;
+  {
+    PetscInt m = 0, n = 0;
+    check(DMDAGetInfo(da, nullptr, nullptr, nullptr, nullptr, &m, &n, nullptr, nullptr, nullptr, nullptr,
+                      nullptr, nullptr, nullptr),
+          "DMDAGetInfo");
+    const PetscInt *lx = nullptr, *ly = nullptr;
+    check(DMDAGetOwnershipRanges(da, &lx, &ly, nullptr), "DMDAGetOwnershipRanges");
+    const std::vector<PetscInt> x_parts = aligned_parts(static_cast<PetscInt>(nx), m, kColumnAlign);
+    const std::vector<PetscInt> y_parts(ly, ly + n);
+    if (!x_parts.empty() && !std::equal(x_parts.begin(), x_parts.end(), lx)) {
+      check(DMDestroy(&da), "DMDestroy");
+      check(DMDACreate2d(comm, bx, by, DMDA_STENCIL_BOX, static_cast<PetscInt>(nx), static_cast<PetscInt>(ny),
+                         m, n, 1, 1, x_parts.data(), y_parts.data(), &da),
+            "DMDACreate2d with column-aligned ranges");
+      check(DMSetUp(da), "DMSetUp");
+    }
+  }
   dm_ = da;
 
   PetscInt xs, ys, xm, ym;

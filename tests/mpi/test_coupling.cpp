@@ -213,12 +213,14 @@ TEST(Coupling, RrDenseFieldGivesWhatTheCellListGives) {
 TEST(Coupling, DenseFieldDoesNotDependOnTheDecomposition) {
   const Result parallel_run = run_moving(MPI_COMM_WORLD, 40, true, 0.0, false);
   const Result serial_run = run_moving(MPI_COMM_SELF, 40, true, 0.0, false);
-  // A fluid cell beside a grain is collided by Trt::collide() in a fluid-only run and by the fused
-  // collision of psm_collide8() in a run with the grain's edge; the two round differently, and which run
-  // holds the cell depends on where the subdomain starts.
+  // A fluid cell beside a grain is collided by Trt::collide() in a fluid-only run of eight and by the fused
+  // collision of psm_collide8() in a run with the grain's edge; the two round differently. The boxes start
+  // at columns that are multiples of 8, so every cell is in the same run on every rank count: bitwise.
   ASSERT_EQ(parallel_run.fields.size(), serial_run.fields.size());
+  std::size_t differ = 0;
   for (std::size_t q = 0; q < serial_run.fields.size(); ++q)
-    ASSERT_NEAR(parallel_run.fields[q], serial_run.fields[q], 1e-13);
+    differ += parallel_run.fields[q] != serial_run.fields[q];
+  EXPECT_EQ(differ, 0u);
 }
 
 // Moving discs (deep interiors at equilibrium), no body force: what the fluid loses in a step, the discs

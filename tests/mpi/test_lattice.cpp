@@ -102,6 +102,25 @@ TEST(Lattice, OpenBoundariesAreDecompositionInvariant) {
   expect_bitwise_equal(c, 60);
 }
 
+// The field kernel's runs of eight are counted from a box's first column (docs/rank-invariance.md): every box
+// starts at a multiple of 8 where the lattice is wide enough, within 4 columns of the even split, and a
+// lattice too narrow for that still gets every column owned once.
+TEST(Lattice, BoxesStartAtMultiplesOfEightColumns) {
+  for (std::int64_t nx : {300, 2000, 40, 10}) {
+    parallel::Decomposition dec(MPI_COMM_WORLD, nx, 5, false, false);
+    std::int64_t owned = 0;
+    for (const parallel::Box& b : dec.all_boxes()) owned += b.xm * b.ym;
+    EXPECT_EQ(owned, nx * 5) << "nx " << nx;
+    if (nx / dec.procs_x() < 8) continue;
+    for (const parallel::Box& b : dec.all_boxes()) {
+      EXPECT_EQ(b.xs % 8, 0) << "nx " << nx;
+      const int column = static_cast<int>(std::llround(static_cast<double>(b.xs) * dec.procs_x() / nx));
+      EXPECT_LE(std::abs(static_cast<double>(b.xs) - static_cast<double>(column) * nx / dec.procs_x()), 4.0)
+          << "nx " << nx;
+    }
+  }
+}
+
 TEST(Lattice, HaloSendsOnlyBoundaryPopulations) {
   parallel::Decomposition dec(MPI_COMM_WORLD, 40, 30, true, true);
   lbm::Fluid fluid(dec, lbm::FluidParams{},
