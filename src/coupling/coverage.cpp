@@ -303,20 +303,20 @@ std::vector<SolidForce> solid_forces(const std::vector<lbm::SolidCell>& cells,
   return reduced(local, comm);
 }
 
-std::vector<double> local_solid_forces(const lbm::SolidField& field, const std::vector<lbm::SolidCell>& cells,
-                                       const std::vector<SolidDisc>& discs, const parallel::Box& box,
-                                       const lbm::LocalGrid& grid) {
+void local_solid_forces(const lbm::SolidField& field, const std::vector<lbm::SolidCell>& cells,
+                        const std::vector<SolidDisc>& discs, const parallel::Box& box,
+                        const lbm::LocalGrid& grid, std::vector<double>& local) {
   if (field.momentum.size() != 3 * discs.size())
     throw std::invalid_argument("solid_forces: the solid field has another number of solids");
-  std::vector<double> local = field.momentum;
+  local.assign(field.momentum.begin(), field.momentum.end());
   add_solid_forces(cells, discs, box, grid, local);
-  return local;
 }
 
 std::vector<SolidForce> solid_forces(const lbm::SolidField& field, const std::vector<lbm::SolidCell>& cells,
                                      const std::vector<SolidDisc>& discs, const parallel::Box& box,
                                      const lbm::LocalGrid& grid, MPI_Comm comm) {
-  std::vector<double> local = local_solid_forces(field, cells, discs, box, grid);
+  std::vector<double> local;
+  local_solid_forces(field, cells, discs, box, grid, local);
   return reduced(local, comm);
 }
 

@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <unordered_set>
 
+#include "bplbm/core/agree.hpp"
 #include "bplbm/core/error.hpp"
 #include "bplbm/core/log.hpp"
 
@@ -183,29 +184,16 @@ void ParticleCoupling::cover_checked(std::int64_t step) {
 }
 
 void ParticleCoupling::agree_unstable(const std::string& message) const {
-  if (!exchange_) {  // replicated: every rank has found the same
-    if (!message.empty()) throw core::Error(core::ExitCode::kUnstable, message);
-    return;
-  }
-  const MPI_Comm comm = fluid_.decomposition().comm();
-  int rank = 0, size = 0;
-  MPI_Comm_rank(comm, &rank);
-  MPI_Comm_size(comm, &size);
-  int first = message.empty() ? size : rank;
-  MPI_Allreduce(MPI_IN_PLACE, &first, 1, MPI_INT, MPI_MIN, comm);
-  if (first == size) return;
-  int length = first == rank ? static_cast<int>(message.size()) : 0;
-  MPI_Bcast(&length, 1, MPI_INT, first, comm);
-  std::string text = first == rank ? message : std::string(static_cast<std::size_t>(length), ' ');
-  MPI_Bcast(text.data(), length, MPI_CHAR, first, comm);
-  throw core::Error(core::ExitCode::kUnstable, text);
+  // Replicated: every rank has found the same.
+  const std::string first = exchange_ ? core::first_error(fluid_.decomposition().comm(), message) : message;
+  if (!first.empty()) throw core::UnstableError(first);
 }
 
 void ParticleCoupling::exchange_and_advance(std::int64_t step) {
   const auto& dec = fluid_.decomposition();
   // The cells still carry the momentum transfer of the step just done, with the discs of cover(): this
   // rank's part per slot, then per held particle, summed on the owners (exact in any order).
-  sums_ = local_solid_forces(field_, fluid_.solid_cells(), discs_, dec.box(), fluid_.grid());
+  local_solid_forces(field_, fluid_.solid_cells(), discs_, dec.box(), fluid_.grid(), sums_);
   dem::ParticleStore& p = system_.particles();
   const std::size_t n = p.size();
   local_.resize(3 * n);

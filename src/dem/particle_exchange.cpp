@@ -10,6 +10,7 @@
 #include <type_traits>
 #include <unordered_map>
 
+#include "bplbm/core/agree.hpp"
 #include "bplbm/core/error.hpp"
 #include "bplbm/core/log.hpp"
 #include "bplbm/parallel/decomposition.hpp"
@@ -254,16 +255,8 @@ ParticleExchange::ParticleExchange(MPI_Comm comm, RankGrid grid, double reach)
 }
 
 void ParticleExchange::agree(const std::string& error) const {
-  int size = 0;
-  MPI_Comm_size(comm_, &size);
-  int first = error.empty() ? size : rank_;
-  MPI_Allreduce(MPI_IN_PLACE, &first, 1, MPI_INT, MPI_MIN, comm_);
-  if (first == size) return;
-  int length = first == rank_ ? static_cast<int>(error.size()) : 0;
-  MPI_Bcast(&length, 1, MPI_INT, first, comm_);
-  std::string message = first == rank_ ? error : std::string(static_cast<std::size_t>(length), ' ');
-  MPI_Bcast(message.data(), length, MPI_CHAR, first, comm_);
-  throw core::UnstableError(message);
+  if (std::string message = core::first_error(comm_, error); !message.empty())
+    throw core::UnstableError(message);
 }
 
 const std::vector<std::vector<char>>& ParticleExchange::swap(const std::vector<std::vector<char>>& out,
@@ -638,6 +631,36 @@ DemState gather_state(const DemSystem& sys, MPI_Comm comm, int root) {
     return std::tie(a.step, a.id_a, a.id_b) < std::tie(b.step, b.id_a, b.id_b);
   });
   return s;
+}
+
+void gather_owned_rows(const DemSystem& sys, const std::vector<double>& rows, int width, MPI_Comm comm,
+                       std::vector<std::int64_t>& ids, std::vector<double>& values, int root) {
+  const ParticleStore& p = sys.particles();
+  const auto w = static_cast<std::size_t>(width);
+  if (rows.size() != w * p.size())
+    throw std::invalid_argument("gather_owned_rows: one row per particle held");
+  std::vector<char> mine;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (p.is_ghost(i)) continue;
+    put(mine, p.id[i]);
+    for (std::size_t c = 0; c < w; ++c) put(mine, rows[w * i + c]);
+  }
+  const std::vector<char> all = gather_bytes(mine, comm, root);
+  std::vector<std::pair<std::int64_t, std::size_t>> order;  // (id, first value in `read`)
+  std::vector<double> read;
+  Reader r(all);
+  while (!r.done()) {
+    order.emplace_back(r.get<std::int64_t>(), read.size());
+    for (std::size_t c = 0; c < w; ++c) read.push_back(r.get<double>());
+  }
+  std::sort(order.begin(), order.end());
+  ids.clear();
+  values.clear();
+  for (const auto& [id, at] : order) {
+    ids.push_back(id);
+    values.insert(values.end(), read.begin() + static_cast<std::ptrdiff_t>(at),
+                  read.begin() + static_cast<std::ptrdiff_t>(at + w));
+  }
 }
 
 std::unique_ptr<DemSystem> gather_system(const DemSystem& sys, MPI_Comm comm, int root) {

@@ -153,7 +153,6 @@ void DemMonitor::summarise(io::Summary& summary, double compute_s, std::int64_t 
   for (const dem::BondBreak& b : view().bond_breaks())
     tension += b.mode == dem::BondBreakMode::kTension ? 1 : 0;
   summary.set("scene_type", "dem");
-  summary.set("dem_parallel", exchange_ ? "decomposed" : "replicated");
   summary.set("cells", std::int64_t{0});
   summary.set("particles", p.size());
   summary.set("dt_s", dt_);
@@ -171,17 +170,20 @@ void DemMonitor::summarise(io::Summary& summary, double compute_s, std::int64_t 
   summary.set("active_contacts", view().active_contacts());
   summary.set("max_overlap_ratio", last_max_overlap_);
   summary.set("kinetic_energy_j", view().energy().kinetic());
-  if (exchange_) {
-    // Rank 0's share of the particle exchange (docs/model.md §9), per DEM step where it says so.
-    const dem::ExchangeStats& x = exchange_->stats();
-    const double per_step = steps > 0 ? 1.0 / static_cast<double>(steps) : 0.0;
-    summary.set("dem_exchange_s", x.seconds);
-    summary.set("dem_exchange_rebuilds", x.reneighbours);
-    summary.set("dem_exchange_migrated", x.migrated);
-    summary.set("dem_exchange_neighbours", exchange_->neighbours().size());
-    summary.set("dem_exchange_messages_per_step", static_cast<double>(x.messages) * per_step);
-    summary.set("dem_exchange_bytes_per_step", static_cast<double>(x.bytes) * per_step);
-  }
+  summarise_dem_parallel(exchange_.get(), summary);
+}
+
+void summarise_dem_parallel(const dem::ParticleExchange* exchange, io::Summary& summary) {
+  summary.set("dem_parallel", exchange ? "decomposed" : "replicated");
+  if (!exchange) return;
+  const dem::ExchangeStats& x = exchange->stats();  // update() runs once per DEM step
+  const double per_step = x.updates > 0 ? 1.0 / static_cast<double>(x.updates) : 0.0;
+  summary.set("dem_exchange_s", x.seconds);
+  summary.set("dem_exchange_rebuilds", x.reneighbours);
+  summary.set("dem_exchange_migrated", x.migrated);
+  summary.set("dem_exchange_neighbours", exchange->neighbours().size());
+  summary.set("dem_exchange_messages_per_dem_step", static_cast<double>(x.messages) * per_step);
+  summary.set("dem_exchange_bytes_per_dem_step", static_cast<double>(x.bytes) * per_step);
 }
 
 }  // namespace bplbm::run

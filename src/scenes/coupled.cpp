@@ -111,42 +111,6 @@ CoupledSetup read_coupled(const Config& cfg, const core::Units& units, double ta
   return s;
 }
 
-namespace {
-
-/// Every rank's (id, x, y, r) of its owned particles, on rank 0 in id order (empty elsewhere). Collective.
-void gather_by_id(MPI_Comm comm, const std::vector<std::int64_t>& ids, const std::vector<double>& xyr,
-                  std::vector<std::int64_t>& all_ids, std::vector<double>& all_xyr) {
-  int rank = 0, size = 0;
-  MPI_Comm_rank(comm, &rank);
-  MPI_Comm_size(comm, &size);
-  int n = static_cast<int>(ids.size());
-  std::vector<int> counts(static_cast<std::size_t>(size), 0), offsets(counts.size(), 0);
-  MPI_Gather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, comm);
-  for (std::size_t r = 1; r < counts.size(); ++r) offsets[r] = offsets[r - 1] + counts[r - 1];
-  const std::size_t total = rank == 0 ? static_cast<std::size_t>(offsets.back() + counts.back()) : 0;
-  std::vector<std::int64_t> gathered_ids(total);
-  MPI_Gatherv(ids.data(), n, MPI_INT64_T, gathered_ids.data(), counts.data(), offsets.data(), MPI_INT64_T, 0,
-              comm);
-  for (int& c : counts) c *= 3;
-  for (int& o : offsets) o *= 3;
-  std::vector<double> gathered(3 * total);
-  MPI_Gatherv(xyr.data(), 3 * n, MPI_DOUBLE, gathered.data(), counts.data(), offsets.data(), MPI_DOUBLE, 0,
-              comm);
-  std::vector<std::size_t> order(total);
-  for (std::size_t k = 0; k < total; ++k) order[k] = k;
-  std::sort(order.begin(), order.end(),
-            [&](std::size_t a, std::size_t b) { return gathered_ids[a] < gathered_ids[b]; });
-  all_ids.clear();
-  all_xyr.clear();
-  for (const std::size_t k : order) {
-    all_ids.push_back(gathered_ids[k]);
-    all_xyr.insert(all_xyr.end(), gathered.begin() + 3 * static_cast<std::ptrdiff_t>(k),
-                   gathered.begin() + 3 * static_cast<std::ptrdiff_t>(k) + 3);
-  }
-}
-
-}  // namespace
-
 CoupledParticles install_particles(const Config& cfg, CoupledSetup setup, lbm::Fluid& fluid,
                                    const core::Units& units) {
   CoupledParticles cp;
@@ -259,16 +223,9 @@ CoupledParticles install_particles(const Config& cfg, CoupledSetup setup, lbm::F
          [c, sys, comm, ex]() {
            io::ArrayGroup g;
            const dem::ParticleStore& p = sys->particles();
-           const std::vector<double> xyr = c->coverage_positions();
-           std::vector<std::int64_t> ids;
-           std::vector<double> owned;
-           for (std::size_t i = 0; i < p.size(); ++i) {
-             if (p.is_ghost(i)) continue;
-             ids.push_back(p.id[i]);
-             owned.insert(owned.end(), xyr.begin() + 3 * static_cast<std::ptrdiff_t>(i),
-                          xyr.begin() + 3 * static_cast<std::ptrdiff_t>(i) + 3);
-           }
-           if (ex) gather_by_id(comm, std::vector<std::int64_t>(ids), std::vector<double>(owned), ids, owned);
+           std::vector<double> owned = c->coverage_positions();
+           std::vector<std::int64_t> ids = p.id;
+           if (ex) dem::gather_owned_rows(*sys, std::vector<double>(owned), 3, comm, ids, owned);
            g.ints["id"] = std::move(ids);
            g.reals["xyr"] = std::move(owned);  // x, y, r per particle (lattice units)
            return g;

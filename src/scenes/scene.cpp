@@ -13,6 +13,7 @@
 #include "bplbm/core/error.hpp"
 #include "bplbm/core/log.hpp"
 #include "bplbm/core/memory.hpp"
+#include "bplbm/run/monitor.hpp"
 #include "bplbm/run/time_step.hpp"
 #include "bplbm/scenes/coupled.hpp"
 #include "bplbm/scenes/dem_scene.hpp"
@@ -839,22 +840,11 @@ Scene build_fluid_scene(const Config& cfg, FluidSceneInput in, MPI_Comm comm) {
   plan.analysis = make_analysis(cfg, in, fluid, particles ? &*particles : nullptr, positions);
   if (particles) {
     if (particles->spread) particles->spread();  // after the analysis has seen every particle
-    // How the DEM ran, and (decomposed) rank 0's share of the particle exchange (docs/model.md §9).
-    const std::shared_ptr<dem::ParticleExchange> ex = particles->exchange;
-    const std::shared_ptr<const coupling::ParticleCoupling> c = particles->coupling;
+    const std::shared_ptr<const dem::ParticleExchange> ex = particles->exchange;
     auto at_end = plan.analysis.at_end;
-    plan.analysis.at_end = [at_end, ex, c](double t, io::Summary& summary) {
+    plan.analysis.at_end = [at_end, ex](double t, io::Summary& summary) {
       if (at_end) at_end(t, summary);
-      summary.set("dem_parallel", ex ? "decomposed" : "replicated");
-      if (!ex) return;
-      const dem::ExchangeStats& x = ex->stats();
-      const double per_step = x.updates > 0 ? 1.0 / static_cast<double>(x.updates) : 0.0;
-      summary.set("dem_exchange_s", x.seconds);
-      summary.set("dem_exchange_rebuilds", x.reneighbours);
-      summary.set("dem_exchange_migrated", x.migrated);
-      summary.set("dem_exchange_neighbours", ex->neighbours().size());
-      summary.set("dem_exchange_messages_per_dem_step", static_cast<double>(x.messages) * per_step);
-      summary.set("dem_exchange_bytes_per_dem_step", static_cast<double>(x.bytes) * per_step);
+      run::summarise_dem_parallel(ex.get(), summary);
     };
   }
   install_sponge(fluid, in);

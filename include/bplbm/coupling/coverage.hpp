@@ -168,10 +168,11 @@ std::vector<SolidForce> solid_forces(const std::vector<lbm::SolidCell>& cells,
 std::vector<SolidForce> solid_forces(const lbm::SolidField& field, const std::vector<lbm::SolidCell>& cells,
                                      const std::vector<SolidDisc>& discs, const parallel::Box& box,
                                      const lbm::LocalGrid& grid, MPI_Comm comm);
-/// This rank's part of it, not reduced: (fx, fy, torque) per disc, 3 values each, each cell's share rounded
-/// (lbm/momentum_rounding.hpp) so that parts add up exactly in any order. Not collective.
-std::vector<double> local_solid_forces(const lbm::SolidField& field, const std::vector<lbm::SolidCell>& cells,
-                                       const std::vector<SolidDisc>& discs, const parallel::Box& box,
-                                       const lbm::LocalGrid& grid);
+/// This rank's part of it, not reduced, into `local`: (fx, fy, torque) per disc, 3 values each, each cell's
+/// share rounded (lbm/momentum_rounding.hpp) so that parts add up exactly in any order. Not collective; no
+/// allocation once `local` has been as large.
+void local_solid_forces(const lbm::SolidField& field, const std::vector<lbm::SolidCell>& cells,
+                        const std::vector<SolidDisc>& discs, const parallel::Box& box,
+                        const lbm::LocalGrid& grid, std::vector<double>& local);
 
 }  // namespace bplbm::coupling

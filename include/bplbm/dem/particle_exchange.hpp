@@ -151,6 +151,13 @@ DemState gather_state(const DemSystem& sys, MPI_Comm comm, int root = 0);
 /// elsewhere), for outputs made as on one rank.
 std::unique_ptr<DemSystem> gather_system(const DemSystem& sys, MPI_Comm comm, int root = 0);
 
+/// Collective: `width` values per owned particle of `sys` (`rows` holds `width` per particle held, ghosts
+/// included, in the store's order), on `root` in id order with the ids (both empty elsewhere): per-particle
+/// data kept outside the system (e.g. the fluid coverage's positions) gathered as gather_state() gathers
+/// the particles.
+void gather_owned_rows(const DemSystem& sys, const std::vector<double>& rows, int width, MPI_Comm comm,
+                       std::vector<std::int64_t>& ids, std::vector<double>& values, int root = 0);
+
 /// The ghost reach a system's own interactions need: 2 r_max + the Verlet skin + the longest a bond of
 /// it gets before it breaks [m].
 double interaction_reach(const DemSystem& sys);

@@ -125,6 +125,11 @@ class FluidMonitor : public Monitor {
   std::vector<std::function<CheckResult(std::int64_t)>> checks_;
 };
 
+/// summary.json's "dem_parallel" ("replicated" where `exchange` is null, else "decomposed") and, decomposed,
+/// rank 0's share of the particle exchange (docs/model.md §9): dem_exchange_s, _rebuilds, _migrated,
+/// _neighbours, _messages_per_dem_step and _bytes_per_dem_step. DEM-only and coupled scenes alike.
+void summarise_dem_parallel(const dem::ParticleExchange* exchange, io::Summary& summary);
+
 /// The particles of a DEM-only scene: particle count (exit 1 if it changes), non-finite state and largest
 /// overlap (exit 3), particles-STEP.h5 + particles.xmf and bond_breaks.csv, the DEM state in the checkpoints
 /// (group "dem"). The DEM is replicated on every rank, or spread by `exchange` (dem/particle_exchange.hpp):
