@@ -62,7 +62,7 @@ std::vector<PetscInt> aligned_parts(PetscInt n, PetscInt parts, PetscInt align) 
 }  // namespace
 
 Decomposition::Decomposition(MPI_Comm comm, std::int64_t nx, std::int64_t ny, bool periodic_x,
-                             bool periodic_y)
+                             bool periodic_y, int column_align)
     : comm_(comm), nx_(nx), ny_(ny), periodic_x_(periodic_x), periodic_y_(periodic_y) {
   MPI_Comm_rank(comm, &rank_);
   MPI_Comm_size(comm, &size_);
@@ -100,20 +100,19 @@ Decomposition::Decomposition(MPI_Comm comm, std::int64_t nx, std::int64_t ny, bo
   if (use_options) check(DMSetFromOptions(da), "DMSetFromOptions");
   check(DMSetUp(da), "DMSetUp");
 
-  // The field kernel takes a row in runs of kColumnAlign cells from the box's first column, and a cell near
-  // a grain rounds by its place in the run (docs/rank-invariance.md). Cutting the columns at multiples of
-  // kColumnAlign puts every cell at the same place on every rank count, so the fluid is bitwise the 1-rank
-  // fluid. PETSc chose the process grid above (honouring -da_processors_*); only the x ranges move, by at
-  // most kColumnAlign / 2 columns per cut, and only where the lattice is wide enough.
-  constexpr PetscInt kColumnAlign = 8;
-  {
+  // The field kernel takes a row in runs of 8 cells from the box's first column, and a cell near a grain
+  // rounds by its place in the run (docs/rank-invariance.md). Cutting the columns at multiples of 8 puts
+  // every cell at the same place on every rank count, so the fluid is bitwise the 1-rank fluid. PETSc
+  // chose the process grid above (honouring -da_processors_*); only the x ranges move, by at most
+  // column_align / 2 columns per cut, and only where the lattice is wide enough.
+  if (column_align > 1) {
     PetscInt m = 0, n = 0;
     check(DMDAGetInfo(da, nullptr, nullptr, nullptr, nullptr, &m, &n, nullptr, nullptr, nullptr, nullptr,
                       nullptr, nullptr, nullptr),
           "DMDAGetInfo");
     const PetscInt *lx = nullptr, *ly = nullptr;
     check(DMDAGetOwnershipRanges(da, &lx, &ly, nullptr), "DMDAGetOwnershipRanges");
-    const std::vector<PetscInt> x_parts = aligned_parts(static_cast<PetscInt>(nx), m, kColumnAlign);
+    const std::vector<PetscInt> x_parts = aligned_parts(static_cast<PetscInt>(nx), m, column_align);
     const std::vector<PetscInt> y_parts(ly, ly + n);
     if (!x_parts.empty() && !std::equal(x_parts.begin(), x_parts.end(), lx)) {
       check(DMDestroy(&da), "DMDestroy");

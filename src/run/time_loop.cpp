@@ -20,6 +20,7 @@ TimeLoop::TimeLoop(Monitor& monitor, LoopSettings settings, Plan plan)
   stage_io_ = timers_.stage("io");
   for (const Stage& s : plan_.at_output) output_ids_.push_back(timers_.stage(s.name));
   for (const Stage& s : plan_.after_restart) restart_ids_.push_back(timers_.stage(s.name));
+  if (settings_.timer_sync) stage_sync_ = timers_.stage("sync");
 }
 
 void TimeLoop::print_stages() const {
@@ -41,7 +42,12 @@ void TimeLoop::print_stages() const {
 
 void TimeLoop::run_stages(const std::vector<Stage>& stages, const std::vector<int>& ids, std::int64_t step) {
   const double t = monitor_.time_s(step);
+  const bool sync = stage_sync_ >= 0 && &stages == &plan_.step;
   for (std::size_t k = 0; k < stages.size(); ++k) {
+    if (sync) {
+      core::ScopedStage waited(timers_, stage_sync_);
+      MPI_Barrier(monitor_.comm());
+    }
     core::ScopedStage timed(timers_, ids[k]);
     stages[k].run(step, t);
   }

@@ -56,6 +56,7 @@ void read_loop_settings(const core::Config& cfg, double dt, Settings& rs) {
   rs.checkpoint_wall_interval_s = cfg.real("output.checkpoint_wall_interval");
   rs.checkpoint_keep = cfg.integer("output.checkpoint_keep");
   rs.wall_limit_s = cfg.real("run.wall_limit");
+  rs.timer_sync = cfg.boolean("run.timer_sync");
 }
 
 /// The real list `key`, which must have exactly n entries (else the input error names the key).

@@ -571,8 +571,9 @@ std::shared_ptr<dem::ParticleExchange> spread_particles(const dem::DemSystem& sy
   const double h = std::max(x1 - x0, y1 - y0) / 64.0;
   const auto nx = static_cast<std::int64_t>(std::ceil((x1 - x0) / h));
   const auto ny = static_cast<std::int64_t>(std::ceil((y1 - y0) / h));
+  // No lattice kernel here: PETSc's even split (column_align 1).
   const parallel::Decomposition boxes(comm, std::max<std::int64_t>(nx, 1), std::max<std::int64_t>(ny, 1),
-                                      false, false);
+                                      false, false, 1);
   const double reach = dem::interaction_reach(sys);
   return std::make_shared<dem::ParticleExchange>(comm, dem::RankGrid::from_decomposition(boxes, x0, y0, h),
                                                  reach);

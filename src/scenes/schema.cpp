@@ -148,6 +148,11 @@ void add_run_keys(core::Schema& s) {
              "wall clock after which the run stops at the next step boundary as on SIGTERM: checkpoint, "
              "fields, summary status interrupted, exit 5 (also --wall-limit); 0 = none",
              "0", 0, kInf));
+  s.add(KeySpec{"run.timer_sync", KeyType::kBoolean, "",
+                "profiling: an MPI_Barrier before every stage of the step, timed as stage sync, so that "
+                "summary.json's time_<stage>_s is the stage's own work and communication and the wait for "
+                "the slowest rank is time_sync_s (as LAMMPS's timer sync); costs the barriers",
+                "false"});
 
   // [output]
   KeySpec dir{"output.dir", KeyType::kString, "", "output directory (created if missing)", ""};

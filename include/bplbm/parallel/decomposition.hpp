@@ -23,10 +23,12 @@ inline constexpr int neighbour_index(int dx, int dy) { return (dy + 1) * 3 + (dx
 class Decomposition {
  public:
   /// Collective. Splits an nx × ny lattice over `comm`; honours -da_processors_x/-da_processors_y when `comm`
-  /// is PETSC_COMM_WORLD. Every box starts at a column that is a multiple of 8 where the lattice is wide
-  /// enough (the fluid is then bitwise the same on any rank count, docs/rank-invariance.md). Throws
-  /// core::InputError when the options do not fit the rank count or the lattice is too small for it.
-  Decomposition(MPI_Comm comm, std::int64_t nx, std::int64_t ny, bool periodic_x, bool periodic_y);
+  /// is PETSC_COMM_WORLD. Every box starts at a column that is a multiple of `column_align` where the
+  /// lattice is wide enough: 8, the lattice kernel's run, makes the fluid bitwise the same on any rank count
+  /// (docs/rank-invariance.md); 1 keeps PETSc's even split. Throws core::InputError when the options do not
+  /// fit the rank count or the lattice is too small for it.
+  Decomposition(MPI_Comm comm, std::int64_t nx, std::int64_t ny, bool periodic_x, bool periodic_y,
+                int column_align = 8);
   ~Decomposition();
   Decomposition(const Decomposition&) = delete;
   Decomposition& operator=(const Decomposition&) = delete;

@@ -34,6 +34,9 @@ struct LoopSettings {
   double checkpoint_wall_interval_s = 0.0;  // wall-clock seconds between checkpoints as well; 0 = none
   std::int64_t checkpoint_keep = 0;         // newest checkpoints kept (older ones removed); 0 = all
   double wall_limit_s = 0.0;                // stop with a checkpoint after this much wall clock; 0 = none
+  /// Profiling: an MPI_Barrier before every stage of the step, timed as stage "sync", so that each stage's
+  /// time is its own work and communication and the wait for the slowest rank is in "sync".
+  bool timer_sync = false;
   /// MPI_Wtime() when the program started (the driver sets it), from which run.wall_limit and
   /// summary.json's wall_s count; none: the time loop's construction.
   std::optional<double> program_start;
@@ -98,7 +101,7 @@ class TimeLoop {
   Plan plan_;
   core::StageTimers timers_;
   std::vector<int> step_ids_, output_ids_, restart_ids_;
-  int stage_check_ = 0, stage_io_ = 0;
+  int stage_check_ = 0, stage_io_ = 0, stage_sync_ = -1;
   std::int64_t step_ = 0, start_step_ = 0, last_output_step_ = -1;
   bool restarted_ = false, summary_written_ = false;
   double last_checkpoint_wall_ = 0.0;
