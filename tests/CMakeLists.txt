@@ -5,7 +5,7 @@ set(BPLBM_MPI_ENV "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMP
 set(BPLBM_MPIEXEC ${MPIEXEC_EXECUTABLE} --oversubscribe)
 
 # Serial unit tests.
-add_executable(unit_tests unit/test_config.cpp unit/test_collision.cpp unit/test_solid_fraction.cpp unit/test_dem_collision.cpp unit/test_dem_bonds.cpp unit/test_dem_energy.cpp unit/test_dem_friction.cpp unit/test_dem_cell_list.cpp unit/test_dem_packing.cpp unit/test_dem_state.cpp unit/test_dem_circle_wall.cpp unit/test_dem_preparation.cpp unit/test_name_tables.cpp unit/test_time_step.cpp)
+add_executable(unit_tests unit/test_config.cpp unit/test_collision.cpp unit/test_solid_fraction.cpp unit/test_dem_collision.cpp unit/test_dem_bonds.cpp unit/test_dem_energy.cpp unit/test_dem_friction.cpp unit/test_dem_cell_list.cpp unit/test_dem_packing.cpp unit/test_dem_state.cpp unit/test_dem_circle_wall.cpp unit/test_dem_preparation.cpp unit/test_name_tables.cpp unit/test_time_step.cpp unit/test_balance.cpp)
 target_link_libraries(unit_tests PRIVATE bplbm_scenes bplbm_run bplbm_coupling bplbm_lbm bplbm_dem bplbm_core GTest::gtest_main)
 # The io module's serial tests (summary, series, XDMF text, serial HDF5 files); the parallel ones are mpi_io.
 target_sources(unit_tests PRIVATE unit/test_io_serial.cpp)

@@ -41,16 +41,26 @@ void read_count_option(const char* name, PetscInt& value, PetscBool& set) {
   value = static_cast<PetscInt>(n);
 }
 
-/// Columns per part when `n` columns are cut into `parts` with every cut at the multiple of `align` nearest
-/// the even split; empty when that leaves a part with no column (a lattice too narrow for it).
-std::vector<PetscInt> aligned_parts(PetscInt n, PetscInt parts, PetscInt align) {
+/// Cells per part when `n` cells (of `cost` each; empty: 1 each) are cut into `parts`, every cut at the
+/// multiple of `align` whose prefix sum of the cost is nearest its share; empty when that leaves a part
+/// with no cell (a lattice too narrow for it).
+std::vector<PetscInt> balanced_parts(PetscInt n, PetscInt parts, PetscInt align,
+                                     const std::vector<double>& cost) {
+  std::vector<double> prefix(static_cast<std::size_t>(n) + 1, 0.0);
+  for (PetscInt k = 0; k < n; ++k)
+    prefix[k + 1] = prefix[k] + (cost.empty() ? 1.0 : cost[static_cast<std::size_t>(k)]);
   std::vector<PetscInt> sizes;
   PetscInt last = 0;
   for (PetscInt i = 1; i <= parts; ++i) {
     PetscInt cut = n;
     if (i < parts) {
-      const double even = static_cast<double>(i) * static_cast<double>(n) / static_cast<double>(parts);
-      cut = align * static_cast<PetscInt>(even / static_cast<double>(align) + 0.5);
+      const double share = prefix[n] * static_cast<double>(i) / static_cast<double>(parts);
+      // The first multiple of align at or past the share, or the one before it if that is nearer.
+      const auto past =
+          static_cast<PetscInt>(std::lower_bound(prefix.begin(), prefix.end(), share) - prefix.begin());
+      PetscInt above = (past + align - 1) / align * align, below = above - align;
+      above = std::min(above, n);
+      cut = below > 0 && share - prefix[below] <= prefix[above] - share ? below : above;
     }
     if (cut <= last || cut > n) return {};
     sizes.push_back(cut - last);
@@ -62,7 +72,7 @@ std::vector<PetscInt> aligned_parts(PetscInt n, PetscInt parts, PetscInt align) 
 }  // namespace
 
 Decomposition::Decomposition(MPI_Comm comm, std::int64_t nx, std::int64_t ny, bool periodic_x,
-                             bool periodic_y, int column_align)
+                             bool periodic_y, int column_align, const Costs& costs)
     : comm_(comm), nx_(nx), ny_(ny), periodic_x_(periodic_x), periodic_y_(periodic_y) {
   MPI_Comm_rank(comm, &rank_);
   MPI_Comm_size(comm, &size_);
@@ -103,22 +113,31 @@ Decomposition::Decomposition(MPI_Comm comm, std::int64_t nx, std::int64_t ny, bo
   // The field kernel takes a row in runs of 8 cells from the box's first column, and a cell near a grain
   // rounds by its place in the run (docs/rank-invariance.md). Cutting the columns at multiples of 8 puts
   // every cell at the same place on every rank count, so the fluid is bitwise the 1-rank fluid. PETSc
-  // chose the process grid above (honouring -da_processors_*); only the x ranges move, by at most
-  // column_align / 2 columns per cut, and only where the lattice is wide enough.
-  if (column_align > 1) {
+  // chose the process grid above (honouring -da_processors_*); the ranges move (by at most column_align / 2
+  // columns per cut for equal costs), and only where the lattice is wide enough.
+  if (costs.columns.size() != (costs.columns.empty() ? 0 : static_cast<std::size_t>(nx)) ||
+      costs.rows.size() != (costs.rows.empty() ? 0 : static_cast<std::size_t>(ny)))
+    throw std::invalid_argument("Decomposition: costs need one value per column and per row");
+  if (column_align > 1 || !costs.columns.empty() || !costs.rows.empty()) {
     PetscInt m = 0, n = 0;
     check(DMDAGetInfo(da, nullptr, nullptr, nullptr, nullptr, &m, &n, nullptr, nullptr, nullptr, nullptr,
                       nullptr, nullptr, nullptr),
           "DMDAGetInfo");
     const PetscInt *lx = nullptr, *ly = nullptr;
     check(DMDAGetOwnershipRanges(da, &lx, &ly, nullptr), "DMDAGetOwnershipRanges");
-    const std::vector<PetscInt> x_parts = aligned_parts(static_cast<PetscInt>(nx), m, column_align);
-    const std::vector<PetscInt> y_parts(ly, ly + n);
-    if (!x_parts.empty() && !std::equal(x_parts.begin(), x_parts.end(), lx)) {
+    std::vector<PetscInt> x_parts =
+        balanced_parts(static_cast<PetscInt>(nx), m, std::max(column_align, 1), costs.columns);
+    if (x_parts.empty()) x_parts = balanced_parts(static_cast<PetscInt>(nx), m, 1, costs.columns);
+    if (x_parts.empty()) x_parts.assign(lx, lx + m);
+    std::vector<PetscInt> y_parts = costs.rows.empty()
+                                        ? std::vector<PetscInt>()
+                                        : balanced_parts(static_cast<PetscInt>(ny), n, 1, costs.rows);
+    if (y_parts.empty()) y_parts.assign(ly, ly + n);
+    if (!std::equal(x_parts.begin(), x_parts.end(), lx) || !std::equal(y_parts.begin(), y_parts.end(), ly)) {
       check(DMDestroy(&da), "DMDestroy");
       check(DMDACreate2d(comm, bx, by, DMDA_STENCIL_BOX, static_cast<PetscInt>(nx), static_cast<PetscInt>(ny),
                          m, n, 1, 1, x_parts.data(), y_parts.data(), &da),
-            "DMDACreate2d with column-aligned ranges");
+            "DMDACreate2d with chosen ownership ranges");
       check(DMSetUp(da), "DMSetUp");
     }
   }

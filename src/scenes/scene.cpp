@@ -15,6 +15,7 @@
 #include "bplbm/core/memory.hpp"
 #include "bplbm/run/monitor.hpp"
 #include "bplbm/run/time_step.hpp"
+#include "bplbm/scenes/balance.hpp"
 #include "bplbm/scenes/coupled.hpp"
 #include "bplbm/scenes/dem_scene.hpp"
 #include "bplbm/scenes/obstacles.hpp"
@@ -213,6 +214,8 @@ struct FluidSceneInput {
   ScheduleInput schedule;
   double ramp_time = 0.0;  // [s]
   SpongeInput sponge;
+  bool balance_grains = false;  // domain.balance = "grains"
+  CellCosts balance_costs;
   std::vector<std::string> derived, warnings;
 };
 
@@ -569,6 +572,15 @@ FluidSceneInput read_fluid_scene(const Config& cfg, MPI_Comm comm) {
   FluidSceneInput in;
   in.coupled = cfg.string("scene.type") == "coupled";
   in.geo = read_geometry(cfg, in.coupled);
+  in.balance_grains = cfg.string("domain.balance") == "grains";
+  if (in.balance_grains && !in.coupled)
+    cfg.fail("domain.balance", "'grains' weighs the lattice by its particles: scene.type = \"coupled\" only");
+  if (in.balance_grains) {
+    in.balance_costs = {cfg.real("domain.balance_edge_cost"), cfg.real("domain.balance_interior_cost")};
+  } else {
+    for (const char* key : {"domain.balance_edge_cost", "domain.balance_interior_cost"})
+      cfg.explain_unused(key, "domain.balance is 'cells'");
+  }
   in.time = read_time(cfg, in.geo);
   in.units = core::Units{in.geo.h, in.time.dt, in.time.rho0};
   in.params.collision = read_collision(cfg, in.time.tau);
@@ -823,6 +835,26 @@ Scene build_fluid_scene(const Config& cfg, FluidSceneInput in, MPI_Comm comm) {
   Scene scene;
   const bool px = in.sides.px, py = in.sides.py;
   scene.decomposition = std::make_unique<parallel::Decomposition>(comm, in.geo.nx, in.geo.ny, px, py);
+  if (in.coupled_setup) {
+    // The work of the lattice estimated from the grains at the start; with domain.balance = "grains" the
+    // cuts split it evenly instead of the cells (docs/model.md §9).
+    const CostMap map(in.geo.nx, in.geo.ny, in.geo.h, in.coupled_setup->dem.system->particles(),
+                      in.coupled_setup->params.hydraulic_radius_ratio, in.balance_costs);
+    const double equal_cells = map.imbalance(scene.decomposition->all_boxes());
+    std::string line = format(
+        "balance: %.1f %% of the runs of eight hold a grain's edge, %.1f %% lie inside grains; estimated "
+        "work "
+        "imbalance (largest box / mean) %.3f with equal cells",
+        100.0 * map.edge_runs(), 100.0 * map.interior_runs(), equal_cells);
+    if (in.balance_grains) {
+      scene.decomposition.reset();  // collective, as the construction
+      scene.decomposition =
+          std::make_unique<parallel::Decomposition>(comm, in.geo.nx, in.geo.ny, px, py, 8, map.marginals());
+      line += format(", %.3f balanced by the grains (domain.balance)",
+                     map.imbalance(scene.decomposition->all_boxes()));
+    }
+    in.derived.push_back(line);
+  }
   scene.fluid = std::make_unique<lbm::Fluid>(*scene.decomposition, in.params, in.sides.specs);
   lbm::Fluid& fluid = *scene.fluid;
   initialise(fluid, in);

@@ -86,6 +86,20 @@ void add_domain_keys(core::Schema& s) {
       real("domain.length_x", "m", "physical length of the domain along x", "", 0, kInf, true)));
   s.add(fluid_required(
       real("domain.length_y", "m", "physical length of the domain along y", "", 0, kInf, true)));
+  s.add(choice("domain.balance",
+               "how the lattice is cut over the ranks: cells (equal numbers of cells) or grains (coupled "
+               "scenes: equal work as estimated from the grains at the start, a run of eight cells with a "
+               "grain's edge costing domain.balance_edge_cost and one inside grains "
+               "domain.balance_interior_cost fluid cells; the start-up log gives the estimated imbalance of "
+               "both). Either way the columns are cut at multiples of 8 and -da_processors_x/y choose the "
+               "process grid (docs/model.md §9)",
+               "\"cells\"", {"cells", "grains"}));
+  s.add(real("domain.balance_edge_cost", "-",
+             "grains: a cell in a run of eight with a grain's edge, in fluid cells' work", "2.0", 0, 1000,
+             true));
+  s.add(real("domain.balance_interior_cost", "-",
+             "grains: a cell in a run of eight wholly inside grains, in fluid cells' work", "1.0", 0, 1000,
+             true));
 }
 
 /// [fluid] and [time]: the fluid and its collision operator, the lattice time step.

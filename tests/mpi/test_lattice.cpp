@@ -121,6 +121,37 @@ TEST(Lattice, BoxesStartAtMultiplesOfEightColumns) {
   }
 }
 
+// With costs the cuts split the work, not the cells: columns left of x = 150 cost 3, rows below y = 100 cost
+// 2. Every x cut is the multiple of 8 nearest its share of the columns' work (within half a step of 8 of the
+// costliest columns), every y cut within one row's cost of its share.
+TEST(Lattice, CostsMoveTheCutsToEqualWork) {
+  const std::int64_t nx = 300, ny = 200;
+  parallel::Costs costs;
+  for (std::int64_t i = 0; i < nx; ++i) costs.columns.push_back(i < 150 ? 3.0 : 1.0);
+  for (std::int64_t j = 0; j < ny; ++j) costs.rows.push_back(j < 100 ? 2.0 : 1.0);
+  parallel::Decomposition dec(MPI_COMM_WORLD, nx, ny, false, false, 8, costs);
+  auto prefix = [](const std::vector<double>& c, std::int64_t k) {
+    double s = 0.0;
+    for (std::int64_t i = 0; i < k; ++i) s += c[static_cast<std::size_t>(i)];
+    return s;
+  };
+  const double total_x = prefix(costs.columns, nx), total_y = prefix(costs.rows, ny);
+  std::int64_t owned = 0;
+  for (const parallel::Box& b : dec.all_boxes()) {
+    owned += b.xm * b.ym;
+    EXPECT_EQ(b.xs % 8, 0);
+    const double column = std::round(prefix(costs.columns, b.xs) / total_x * dec.procs_x());
+    EXPECT_LE(std::abs(prefix(costs.columns, b.xs) - column * total_x / dec.procs_x()), 4.0 * 3.0);
+    const double row = std::round(prefix(costs.rows, b.ys) / total_y * dec.procs_y());
+    EXPECT_LE(std::abs(prefix(costs.rows, b.ys) - row * total_y / dec.procs_y()), 2.0);
+  }
+  EXPECT_EQ(owned, nx * ny);
+  if (dec.procs_x() == 2) {
+    for (const parallel::Box& b : dec.all_boxes())
+      if (b.xs > 0) EXPECT_EQ(b.xs, 96);  // half the work (300) at column 100: 96 and 104 tie, the lower
+  }
+}
+
 TEST(Lattice, HaloSendsOnlyBoundaryPopulations) {
   parallel::Decomposition dec(MPI_COMM_WORLD, 40, 30, true, true);
   lbm::Fluid fluid(dec, lbm::FluidParams{},

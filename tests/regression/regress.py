@@ -893,6 +893,8 @@ BAD_CASES = [
     ("nan", None, ["--set", "fluid.viscosity=nan"], 2, "finite"),
     ("out of range", None, ["--set", "fluid.tau=0.4"], 2, "fluid.tau"),
     ("bad choice", None, ["--set", "fluid.collision=bkg"], 2, "bgk"),
+    ("balance by grains without grains", None, ["--set", "domain.balance=grains"], 2, "domain.balance"),
+    ("balance cost without balance", None, ["--set", "domain.balance_edge_cost=3"], 2, "domain.balance is 'cells'"),
     ("inconsistent cells", None, ["--set", "domain.ny=50"], 2, "square"),
     ("both tau and dt", None, ["--set", "time.dt=1e-3", "--set", "fluid.tau=0.7"], 2, "alternatives"),
     ("key without effect", None, ["--set", "boundary.left.pressure=5"], 2, "no effect"),

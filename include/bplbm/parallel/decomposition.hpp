@@ -20,15 +20,24 @@ struct Box {
 /// Neighbour offsets in the order used throughout: index d = (dy + 1) * 3 + (dx + 1), d = 4 is self.
 inline constexpr int neighbour_index(int dx, int dy) { return (dy + 1) * 3 + (dx + 1); }
 
+/// Work per column and per row of the lattice (any unit), for ownership ranges that give every rank about the
+/// same share of it (the x cuts from the columns' prefix sum, the y cuts from the rows'). An empty vector:
+/// every cell costs the same along that axis.
+struct Costs {
+  std::vector<double> columns;  // nx values, or none
+  std::vector<double> rows;     // ny values, or none
+};
+
 class Decomposition {
  public:
   /// Collective. Splits an nx × ny lattice over `comm`; honours -da_processors_x/-da_processors_y when `comm`
   /// is PETSC_COMM_WORLD. Every box starts at a column that is a multiple of `column_align` where the
   /// lattice is wide enough: 8, the lattice kernel's run, makes the fluid bitwise the same on any rank count
-  /// (docs/rank-invariance.md); 1 keeps PETSc's even split. Throws core::InputError when the options do not
-  /// fit the rank count or the lattice is too small for it.
+  /// (docs/rank-invariance.md); 1 keeps PETSc's even split. With `costs` the cuts split the work evenly
+  /// instead of the cells (the same on every rank: the caller computes them alike). Throws core::InputError
+  /// when the options do not fit the rank count or the lattice is too small for it.
   Decomposition(MPI_Comm comm, std::int64_t nx, std::int64_t ny, bool periodic_x, bool periodic_y,
-                int column_align = 8);
+                int column_align = 8, const Costs& costs = {});
   ~Decomposition();
   Decomposition(const Decomposition&) = delete;
   Decomposition& operator=(const Decomposition&) = delete;
