@@ -94,12 +94,15 @@ void add_domain_keys(core::Schema& s) {
                "both). Either way the columns are cut at multiples of 8 and -da_processors_x/y choose the "
                "process grid (docs/model.md §9)",
                "\"cells\"", {"cells", "grains"}));
-  s.add(real("domain.balance_edge_cost", "-",
-             "grains: a cell in a run of eight with a grain's edge, in fluid cells' work", "2.0", 0, 1000,
-             true));
-  s.add(real("domain.balance_interior_cost", "-",
-             "grains: a cell in a run of eight wholly inside grains, in fluid cells' work", "1.0", 0, 1000,
-             true));
+  s.add(
+      real("domain.balance_edge_cost", "-",
+           "grains: a cell in a run of eight with a grain's edge, in fluid cells' work (kernel-bench on the "
+           "full wellbore's sample with water: 2.3-2.7)",
+           "2.5", 0, 1000, true));
+  s.add(
+      real("domain.balance_interior_cost", "-",
+           "grains: a cell in a run of eight wholly inside grains, in fluid cells' work (kernel-bench: 1.1)",
+           "1.1", 0, 1000, true));
 }
 
 /// [fluid] and [time]: the fluid and its collision operator, the lattice time step.

@@ -13,8 +13,8 @@ namespace bplbm::scenes {
 /// Cost of a cell relative to a fluid cell's, by the class of its run of eight (the defaults are those of
 /// domain.balance_edge_cost and domain.balance_interior_cost).
 struct CellCosts {
-  double edge = 2.0;      // a run with a grain's edge (a cell partly covered)
-  double interior = 1.0;  // a run wholly inside grains
+  double edge = 2.5;      // a run with a grain's edge (a cell partly covered)
+  double interior = 1.1;  // a run wholly inside grains
 };
 
 /// The estimated work of every run of eight cells of an nx × ny lattice of spacing h [m] (cell (i, j) centred
