@@ -419,8 +419,11 @@ DemSystem::Overlap DemSystem::worst_overlap() const {
   const ParticleStore& p = particles_;
   Overlap worst;
   for (const ContactPair& c : contacts_.pairs()) {
-    const double overlap =
-        p.radius[c.a] + p.radius[c.b] - std::hypot(p.x[c.b] - p.x[c.a], p.y[c.b] - p.y[c.a]);
+    // Most listed pairs are apart: a squared distance clearly beyond the radii skips hypot (the coupled
+    // scenes call this every lattice step), and the pairs that touch get the same value as before.
+    const double dx = p.x[c.b] - p.x[c.a], dy = p.y[c.b] - p.y[c.a], reach = p.radius[c.a] + p.radius[c.b];
+    if (dx * dx + dy * dy > reach * reach * (1.0 + 1e-9)) continue;
+    const double overlap = reach - std::hypot(dx, dy);
     const double ratio = overlap / std::fmin(p.radius[c.a], p.radius[c.b]);
     if (ratio > worst.ratio)
       worst = {ratio, c.id_a, c.id_b, -1, 0.5 * (p.x[c.a] + p.x[c.b]), 0.5 * (p.y[c.a] + p.y[c.b])};
