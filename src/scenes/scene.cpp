@@ -986,8 +986,9 @@ void check_restart_compatible(const Config& cfg, const std::string& saved_config
           "particles.", "contact.", "bond.", "dem.", "walls.", "preparation."}) {
       physics = physics || n.rfind(section, 0) == 0;
     }
-    // How the DEM runs over the ranks, not what it computes (both modes give the same particles).
-    if (!physics || n == "dem.parallel") continue;
+    // How the DEM and the lattice are spread over the ranks, not what they compute (the results are the
+    // same).
+    if (!physics || n == "dem.parallel" || n.rfind("domain.balance", 0) == 0) continue;
     const std::string was = saved.value_text(n), now = cfg.value_text(n);
     if (was == now) continue;
     differences += format("\n  %s: key '%s' is %s in the checkpoint but %s here", path.c_str(), n.c_str(),
