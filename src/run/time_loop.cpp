@@ -40,9 +40,10 @@ void TimeLoop::print_stages() const {
   core::print_root("  after a restart: " + list(plan_.after_restart));
 }
 
-void TimeLoop::run_stages(const std::vector<Stage>& stages, const std::vector<int>& ids, std::int64_t step) {
+void TimeLoop::run_stages(const std::vector<Stage>& stages, const std::vector<int>& ids, std::int64_t step,
+                          bool sync) {
   const double t = monitor_.time_s(step);
-  const bool sync = stage_sync_ >= 0 && &stages == &plan_.step;
+  sync = sync && stage_sync_ >= 0;
   for (std::size_t k = 0; k < stages.size(); ++k) {
     if (sync) {
       core::ScopedStage waited(timers_, stage_sync_);
@@ -171,7 +172,7 @@ void TimeLoop::run() {
   io_before_loop_ = timers_.seconds(stage_io_);
   while (step_ < settings_.end_step) {
     try {
-      run_stages(plan_.step, step_ids_, step_ + 1);
+      run_stages(plan_.step, step_ids_, step_ + 1, true);
     } catch (const core::Error& e) {
       // An instability found inside the step (the coupled DEM: a non-finite state, an overlap beyond the
       // limit; found alike on every rank) leaves the state it reached, as the stability guard does.

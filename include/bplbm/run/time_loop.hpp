@@ -79,7 +79,9 @@ class TimeLoop {
   std::int64_t step() const { return step_; }
 
  private:
-  void run_stages(const std::vector<Stage>& stages, const std::vector<int>& ids, std::int64_t step);
+  /// `sync`: with settings.timer_sync, a timed barrier before each stage (the time step's stages only).
+  void run_stages(const std::vector<Stage>& stages, const std::vector<int>& ids, std::int64_t step,
+                  bool sync = false);
   void write_summary_file(const std::string& status, int exit_code, const std::string& message, int ranks,
                           double work_max, double work_sum, const std::vector<double>& stage,
                           const std::vector<double>& stage_min);  // rank 0
