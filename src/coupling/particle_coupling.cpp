@@ -197,12 +197,19 @@ void ParticleCoupling::exchange_and_advance(std::int64_t step) {
   dem::ParticleStore& p = system_.particles();
   const std::size_t n = p.size();
   local_.resize(3 * n);
-  for (std::size_t i = 0; i < n; ++i)
-    for (std::size_t c = 0; c < 3; ++c)
-      local_[3 * i + c] = sums_[3 * static_cast<std::size_t>(slot_of_[i]) + c];
+  auto take = [&](bool ghosts) {
+    for (std::size_t i = 0; i < n; ++i) {
+      if (p.is_ghost(i) != ghosts) continue;
+      for (std::size_t c = 0; c < 3; ++c)
+        local_[3 * i + c] = sums_[3 * static_cast<std::size_t>(slot_of_[i]) + c];
+    }
+  };
   if (exchange_) {
-    exchange_->reverse_sum(local_, 3);
+    take(true);  // the ghosts' parts travel to their owners while the owned particles' are taken
+    exchange_->reverse_sum(local_, 3, [&] { take(false); });
   } else {
+    take(true);
+    take(false);
     MPI_Allreduce(MPI_IN_PLACE, local_.data(), static_cast<int>(local_.size()), MPI_DOUBLE, MPI_SUM,
                   dec.comm());
   }
@@ -225,17 +232,34 @@ void ParticleCoupling::exchange_and_advance(std::int64_t step) {
           static_cast<long long>(step), static_cast<long long>(p.id[i]));
     }
   }
-  agree_unstable(error);
-  for (int s = 0; s < params_.substeps; ++s) system_.step(dt_dem_);
   if (exchange_) {
-    exchange_->refresh(system_);  // the ghosts' velocities of the step's end, for the next cover()
-    if (exchange_->epoch() != epoch_) assign_slots(true);
+    // Agreed in the first sub-step's exchange, before any particle leaves its box: a non-finite force
+    // only makes the drift's positions non-finite, and the step stops there on every rank.
+    if (!error.empty()) exchange_->raise_at_next_update(std::move(error));
+    error.clear();
+  } else {
+    agree_unstable(error);
   }
-  if (const std::int64_t bad = system_.first_nonfinite_particle(); bad >= 0) {
+  for (int s = 0; s < params_.substeps; ++s) system_.step(dt_dem_);
+  std::int64_t bad = -1;
+  dem::DemSystem::Overlap o;
+  auto checks = [&] {
+    bad = system_.first_nonfinite_particle();
+    o = system_.worst_overlap();
+  };
+  if (exchange_) {
+    // The ghosts' velocities of the step's end, for the next cover(). The checks run while the messages
+    // travel: the ghosts' positions are already the step's, and their velocities are checked by their
+    // owners.
+    exchange_->refresh(system_, checks);
+    if (exchange_->epoch() != epoch_) assign_slots(true);
+  } else {
+    checks();
+  }
+  if (bad >= 0) {
     error = core::format("numerical instability at step %lld: particle %lld has a non-finite state",
                          static_cast<long long>(step), static_cast<long long>(bad));
   }
-  const dem::DemSystem::Overlap o = system_.worst_overlap();
   if (error.empty() && o.ratio > params_.max_overlap_ratio) {
     const std::string what =
         o.id_b >= 0 ? core::format("particles %lld and %lld", static_cast<long long>(o.id_a),

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <functional>
 #include <limits>
 #include <set>
 #include <stdexcept>
@@ -283,6 +284,39 @@ const std::vector<std::vector<char>>& ParticleExchange::swap(const std::vector<s
   return in;
 }
 
+const std::vector<std::vector<char>>& ParticleExchange::swap_known(const std::vector<std::vector<char>>& out,
+                                                                   const std::vector<std::size_t>& expect,
+                                                                   int tag,
+                                                                   const std::function<void()>& meanwhile) {
+  // The receives are posted first, so that an early message lands in place; the work of `meanwhile`
+  // hides the messages' latency.
+  const std::size_t n = neighbours_.size();
+  requests_.assign(2 * n, MPI_REQUEST_NULL);
+  std::vector<std::vector<char>>& in = recv_buffers_;
+  in.resize(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    in[k].resize(expect[k]);
+    MPI_Irecv(in[k].data(), static_cast<int>(expect[k]), MPI_BYTE, neighbours_[k], tag, comm_,
+              &requests_[n + k]);
+  }
+  for (std::size_t k = 0; k < n; ++k) {
+    MPI_Isend(out[k].data(), static_cast<int>(out[k].size()), MPI_BYTE, neighbours_[k], tag, comm_,
+              &requests_[k]);
+    ++stats_.messages;
+    stats_.bytes += static_cast<std::int64_t>(out[k].size());
+  }
+  if (meanwhile) meanwhile();
+  statuses_.resize(2 * n);
+  MPI_Waitall(static_cast<int>(2 * n), requests_.data(), statuses_.data());
+  for (std::size_t k = 0; k < n; ++k) {
+    int count = 0;
+    MPI_Get_count(&statuses_[n + k], MPI_BYTE, &count);
+    if (static_cast<std::size_t>(count) != expect[k])
+      throw std::logic_error("particle exchange: a message of the wrong length from a neighbour");
+  }
+  return in;
+}
+
 void ParticleExchange::distribute(DemSystem& sys, bool forces_valid) {
   // Every rank holds every particle: keep the owned ones (no messages), then fetch the ghosts.
   const double started = MPI_Wtime();
@@ -310,11 +344,18 @@ void ParticleExchange::distribute(DemSystem& sys, bool forces_valid) {
 
 void ParticleExchange::update(DemSystem& sys) {
   ++stats_.updates;
-  if (grid_.size() == 1) return;  // one rank: nothing to exchange, every particle stays owned
+  std::string pending;
+  pending.swap(pending_error_);
+  if (grid_.size() == 1) {  // one rank: nothing to exchange, every particle stays owned
+    if (!pending.empty()) throw core::UnstableError(pending);
+    return;
+  }
   const double started = MPI_Wtime();
-  int stale = sys.neighbours_stale() ? 1 : 0;
-  MPI_Allreduce(MPI_IN_PLACE, &stale, 1, MPI_INT, MPI_LOR, comm_);
-  if (stale != 0) {
+  // Bit 0: some rank's contact list is stale; bit 1: some rank has an error to raise (the lowest rank's).
+  int flags = (sys.neighbours_stale() ? 1 : 0) | (pending.empty() ? 0 : 2);
+  MPI_Allreduce(MPI_IN_PLACE, &flags, 1, MPI_INT, MPI_BOR, comm_);
+  if ((flags & 2) != 0) agree(pending);
+  if ((flags & 1) != 0) {
     migrate(sys, true);
   } else {
     refresh_ghosts(sys);
@@ -474,7 +515,7 @@ void ParticleExchange::build_ghosts(DemSystem& sys, DemState next, std::vector<B
   agree(refused);
 }
 
-void ParticleExchange::refresh_ghosts(DemSystem& sys) {
+void ParticleExchange::refresh_ghosts(DemSystem& sys, const std::function<void()>& meanwhile) {
   ParticleStore& p = sys.particles();
   for (std::size_t k = 0; k < neighbours_.size(); ++k) {
     std::vector<char>& buf = send_buffers_[k];
@@ -486,11 +527,11 @@ void ParticleExchange::refresh_ghosts(DemSystem& sys) {
       at += sizeof m;
     }
   }
-  const std::vector<std::vector<char>>& in = swap(send_buffers_, kTagRefresh);
+  expect_.resize(neighbours_.size());
+  for (std::size_t k = 0; k < neighbours_.size(); ++k)
+    expect_[k] = static_cast<std::size_t>(ghosts_[k].recv_end - ghosts_[k].recv_begin) * sizeof(Motion);
+  const std::vector<std::vector<char>>& in = swap_known(send_buffers_, expect_, kTagRefresh, meanwhile);
   for (std::size_t k = 0; k < neighbours_.size(); ++k) {
-    const std::size_t count = static_cast<std::size_t>(ghosts_[k].recv_end - ghosts_[k].recv_begin);
-    if (in[k].size() != count * sizeof(Motion))
-      throw std::logic_error("particle exchange: a ghost refresh of the wrong length");
     const char* at = in[k].data();
     for (std::int32_t i = ghosts_[k].recv_begin; i < ghosts_[k].recv_end; ++i) {
       Motion m;
@@ -529,8 +570,12 @@ void ParticleExchange::forward(std::vector<double>& values, int width) {
   }
 }
 
-void ParticleExchange::reverse_sum(std::vector<double>& values, int width) {
-  if (grid_.size() == 1) return;
+void ParticleExchange::reverse_sum(std::vector<double>& values, int width,
+                                   const std::function<void()>& meanwhile) {
+  if (grid_.size() == 1) {
+    if (meanwhile) meanwhile();
+    return;
+  }
   const std::size_t w = static_cast<std::size_t>(width);
   for (std::size_t k = 0; k < neighbours_.size(); ++k) {
     const std::size_t begin = static_cast<std::size_t>(ghosts_[k].recv_begin) * w;
@@ -539,10 +584,11 @@ void ParticleExchange::reverse_sum(std::vector<double>& values, int width) {
     buf.resize((end - begin) * sizeof(double));
     if (end > begin) std::memcpy(buf.data(), values.data() + begin, buf.size());
   }
-  const std::vector<std::vector<char>>& in = swap(send_buffers_, kTagReverse);
+  expect_.resize(neighbours_.size());
+  for (std::size_t k = 0; k < neighbours_.size(); ++k)
+    expect_[k] = ghosts_[k].send.size() * w * sizeof(double);
+  const std::vector<std::vector<char>>& in = swap_known(send_buffers_, expect_, kTagReverse, meanwhile);
   for (std::size_t k = 0; k < neighbours_.size(); ++k) {
-    if (in[k].size() != ghosts_[k].send.size() * w * sizeof(double))
-      throw std::logic_error("particle exchange: a reverse message of the wrong length");
     const char* at = in[k].data();
     for (const std::int32_t i : ghosts_[k].send) {
       double* out = values.data() + static_cast<std::size_t>(i) * w;

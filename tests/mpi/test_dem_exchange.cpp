@@ -241,6 +241,59 @@ TEST(ParticleExchange, ForwardAndReverseFollowTheGhostLists) {
   }
 }
 
+/// The work handed to reverse_sum() and refresh() runs once, between the sends and the receives' use: the
+/// owned entries it sets are summed with the ghosts' contributions as if they had been set before.
+TEST(ParticleExchange, WorkOverlappedWithTheMessagesRunsOnceAndKeepsTheSums) {
+  double dt = 0.0;
+  DemSystem sys = bonded_block(dt);
+  dem::ParticleExchange exchange(MPI_COMM_WORLD, grid_of_world(), reach_of(sys.params(), 1e-3));
+  exchange.distribute(sys);
+  for (int step = 0; step < 100; ++step) sys.step(dt);
+  const dem::ParticleStore& p = sys.particles();
+  std::vector<double> before(p.size()), overlapped(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    before[i] = p.is_ghost(i) ? 0.25 : static_cast<double>(p.id[i]);
+    overlapped[i] = p.is_ghost(i) ? 0.25 : -1.0;
+  }
+  exchange.reverse_sum(before, 1);
+  int calls = 0;
+  exchange.reverse_sum(overlapped, 1, [&] {
+    ++calls;
+    for (std::size_t i = 0; i < p.size(); ++i)
+      if (!p.is_ghost(i)) overlapped[i] = static_cast<double>(p.id[i]);
+  });
+  EXPECT_EQ(calls, 1);
+  long wrong = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) wrong += before[i] == overlapped[i] ? 0 : 1;
+  EXPECT_EQ(sum(wrong), 0);
+  int refreshed = 0;
+  exchange.refresh(sys, [&] { ++refreshed; });
+  EXPECT_EQ(refreshed, 1);
+}
+
+/// An error one rank found between collectives is raised on every rank by the next update(), with that
+/// rank's message, at no collective of its own.
+TEST(ParticleExchange, AnErrorRaisedAtTheNextUpdateStopsEveryRank) {
+  double dt = 0.0;
+  DemSystem sys = bonded_block(dt);
+  dem::ParticleExchange exchange(MPI_COMM_WORLD, grid_of_world(), reach_of(sys.params(), 1e-3));
+  exchange.distribute(sys);
+  sys.step(dt);  // nothing pending: no error
+  int rank = 0, size = 1;
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  MPI_Comm_size(MPI_COMM_WORLD, &size);
+  if (rank == size - 1) exchange.raise_at_next_update("the fluid force on particle 7 is not finite");
+  std::string message;
+  try {
+    sys.step(dt);
+  } catch (const core::UnstableError& e) {
+    message = e.what();
+  }
+  EXPECT_NE(message.find("the fluid force on particle 7 is not finite"), std::string::npos) << message;
+  // Raised once: the run could go on (a caller that catches it) without raising it again.
+  EXPECT_NO_THROW(sys.step(dt));
+}
+
 /// Two grains bonded across the first cut of the grid (x, else y), pulled apart by opposite forces of 45 N
 /// (the bond holds 50 N): the bond stretches past delta_1, softens and breaks while the grains have
 /// different owners; the break step and the force history are the one-rank run's.

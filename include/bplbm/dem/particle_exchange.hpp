@@ -11,6 +11,7 @@
 #include <mpi.h>
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -89,9 +90,21 @@ class ParticleExchange final : public Halo {
   /// Collective: migrates and rebuilds the ghosts now (after particles were removed or changed by hand).
   void rebuild(DemSystem& sys);
   /// Collective: sends the owned particles' positions and velocities to their ghosts now (after the last
-  /// kick of a step, so that the ghosts' velocities are those of the step's end too).
-  void refresh(DemSystem& sys) {
-    if (grid_.size() > 1) refresh_ghosts(sys);
+  /// kick of a step, so that the ghosts' velocities are those of the step's end too). `meanwhile` runs
+  /// while the messages travel: it may read the particles (the ghosts' positions are already those sent,
+  /// their velocities not yet) but not change them.
+  void refresh(DemSystem& sys, const std::function<void()>& meanwhile = {}) {
+    if (grid_.size() > 1) {
+      refresh_ghosts(sys, meanwhile);
+    } else if (meanwhile) {
+      meanwhile();
+    }
+  }
+  /// Not collective: an error this rank found between two collectives (e.g. a non-finite external force
+  /// set before a step), raised on every rank by the next update(): its allreduce of the stale flag carries
+  /// it (the lowest such rank's message), so that finding it costs no collective of its own.
+  void raise_at_next_update(std::string error) {
+    if (pending_error_.empty()) pending_error_ = std::move(error);
   }
 
   // Communication of per-particle values along the ghost lists (LAMMPS' forward and reverse
@@ -99,8 +112,9 @@ class ParticleExchange final : public Halo {
   /// Collective: each ghost's values become its owner's.
   void forward(std::vector<double>& values, int width);
   /// Collective: each ghost's values are added to its owner's (the ghosts' entries are left as they are).
-  /// The owner adds the contributions in the order of its neighbours.
-  void reverse_sum(std::vector<double>& values, int width);
+  /// The owner adds the contributions in the order of its neighbours. The ghosts' entries are sent first;
+  /// `meanwhile` runs while they travel and may set the owned particles' entries (not the ghosts').
+  void reverse_sum(std::vector<double>& values, int width, const std::function<void()>& meanwhile = {});
   /// Counts the rebuilds of the ghost lists (distribute(), rebuild() and the reneighbouring steps of
   /// update()): the same on every rank; local indices keep their meaning while it does not change.
   std::uint64_t epoch() const { return epoch_; }
@@ -123,10 +137,15 @@ class ParticleExchange final : public Halo {
   void build_ghosts(DemSystem& sys, DemState next, std::vector<Bond> bonds, std::vector<ContactPair> pairs,
                     std::vector<WallContact> walls, bool forces_valid);
   /// Sends the owned particles' positions and velocities to the ranks that hold them as ghosts.
-  void refresh_ghosts(DemSystem& sys);
+  void refresh_ghosts(DemSystem& sys, const std::function<void()>& meanwhile = {});
   /// Sends `out[k]` to neighbours_[k] and returns what each sent here (one message each way per neighbour).
   /// The answer is recv_buffers_, valid until the next call.
   const std::vector<std::vector<char>>& swap(const std::vector<std::vector<char>>& out, int tag);
+  /// As swap(), where `expect[k]` bytes come from neighbours_[k] (the ghost lists fix them): the receives
+  /// are posted before the sends and `meanwhile` runs before the wait.
+  const std::vector<std::vector<char>>& swap_known(const std::vector<std::vector<char>>& out,
+                                                   const std::vector<std::size_t>& expect, int tag,
+                                                   const std::function<void()>& meanwhile);
   /// Throws core::UnstableError on every rank if `error` is not empty on some rank (the lowest such rank's
   /// message).
   void agree(const std::string& error) const;
@@ -138,6 +157,10 @@ class ParticleExchange final : public Halo {
   std::vector<int> neighbours_;
   std::vector<Ghosts> ghosts_;  // by neighbour
   std::vector<std::vector<char>> send_buffers_, recv_buffers_;
+  std::vector<std::size_t> expect_;
+  std::vector<MPI_Request> requests_;
+  std::vector<MPI_Status> statuses_;
+  std::string pending_error_;  // raise_at_next_update()
   ExchangeStats stats_;
   std::uint64_t epoch_ = 0;
 };
