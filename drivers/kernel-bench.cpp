@@ -5,7 +5,7 @@
 //   mpirun -np N kernel-bench [--sample FILE] [--nx 2000] [--ny 2000] [--h 5e-4] [--ratio 0.85]
 //                             [--tau 0.524] [--collision trt] [--smagorinsky C]
 //                             [--weighting noble-torczynski] [--steps 8]
-//                             [--repeats 11]
+//                             [--repeats 11] [--precision double]
 //
 //   --sample FILE  grains from a prepared sample (the wellbore preparation's OUTPUT_DIR/sample.h5, group
 //                  "dem": particle_x, particle_y, particle_radius in m), drawn with hydraulic radius
@@ -18,6 +18,7 @@
 //   --weighting    noble-torczynski (default) or linear (the water wellbore's)
 //   --smagorinsky  rr only: the Smagorinsky constant C (docs/model.md §3.6); 0 (default) is no subgrid model
 //   --steps        steps per timing; --repeats timings of each variant, interleaved; medians printed
+//   --precision    double (default) or single: how the populations are stored (fluid.precision)
 //
 // Variants, each an exchange_halo() + stream_collide() per step:
 //   pure fluid            no solid field (what bench-periodic.cfg runs)
@@ -56,6 +57,7 @@ struct Options {
   std::string collision = "trt";
   coupling::Weighting weighting = coupling::Weighting::kNobleTorczynski;
   int steps = 8, repeats = 11;
+  lbm::Precision precision = lbm::Precision::kDouble;
 };
 
 Options parse(int argc, char** argv) {
@@ -94,6 +96,11 @@ Options parse(int argc, char** argv) {
       o.weighting = coupling::weighting_from_name(value(i));
     } else if (a == "--smagorinsky") {
       o.smagorinsky = number(a, value(i));
+    } else if (a == "--precision") {
+      const std::string name = value(i);
+      const auto p = core::find_by_name(lbm::kPrecisions, name);
+      if (!p) throw std::invalid_argument("--precision takes double or single, not '" + name + "'");
+      o.precision = *p;
     } else if (a == "--steps") {
       o.steps = static_cast<int>(number(a, value(i)));
     } else if (a == "--repeats") {
@@ -152,6 +159,7 @@ int run(const Options& o) {
     params.collision = lbm::Rr::from_tau(o.tau, o.smagorinsky);
   else
     params.collision = lbm::Trt::from_tau(o.tau, 0.25);
+  params.precision = o.precision;
   lbm::Fluid fluid(dec, params, sides);
   fluid.initialise([](std::int64_t, std::int64_t) { return lbm::Moments{1.0, 0.001, 0.0}; }, nullptr);
 
@@ -227,10 +235,11 @@ int run(const Options& o) {
   if (rank == 0) {
     std::printf(
         "kernel-bench: %lld x %lld cells on %d rank(s), %zu grains (%s), %s tau %.7g (Smagorinsky C %g), "
-        "%s weighting, %d steps x %d repeats\n",
+        "%s weighting, %s precision, %d steps x %d repeats\n",
         static_cast<long long>(o.nx), static_cast<long long>(o.ny), ranks, discs.size(),
         o.sample.empty() ? "hexagonal packing, radius 12-20 cells" : o.sample.c_str(), o.collision.c_str(),
-        o.tau, o.smagorinsky, coupling::weighting_name(o.weighting), o.steps, o.repeats);
+        o.tau, o.smagorinsky, coupling::weighting_name(o.weighting),
+        core::name_of(lbm::kPrecisions, o.precision), o.steps, o.repeats);
     std::printf(
         "runs of eight: fluid %.1f %%, deep interior %.1f %%, one grain's edge %.1f %%, two grains %.1f %%, "
         "more %.2f %%; cells shared by grains %zu (rank 0)\n",

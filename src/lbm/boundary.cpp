@@ -186,10 +186,6 @@ void BoundaryConditions::set_side_density(Side side, double density) {
     if (node.side == side && node.given_density) node.density = density;
 }
 
-void BoundaryConditions::fill(const Planes& planes) const {
-  for (const Copy& c : copies_) planes[c.to_pop][c.to_cell] = planes[c.from_pop][c.from_cell];
-}
-
 std::int32_t BoundaryConditions::cell_type(std::int64_t i, std::int64_t j) const {
   return cell_types_[static_cast<std::size_t>(j * xm_ + i)];
 }

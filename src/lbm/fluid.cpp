@@ -9,10 +9,32 @@
 namespace bplbm::lbm {
 namespace {
 
-ConstPlanes as_const(const Planes& p) {
-  ConstPlanes c;
+template <class T>
+ConstPlanesOf<T> as_const(const PlanesOf<T>& p) {
+  ConstPlanesOf<T> c;
   for (int k = 0; k < d2q9::kQ; ++k) c[k] = p[k];
   return c;
+}
+
+std::variant<PopulationsOf<double>, PopulationsOf<float>> make_populations(Precision precision,
+                                                                           const LocalGrid& grid) {
+  if (precision == Precision::kSingle)
+    return std::variant<PopulationsOf<double>, PopulationsOf<float>>(std::in_place_type<PopulationsOf<float>>,
+                                                                     grid);
+  return std::variant<PopulationsOf<double>, PopulationsOf<float>>(std::in_place_type<PopulationsOf<double>>,
+                                                                   grid);
+}
+
+/// Moments of the stored populations of plane offset c, and the second-order ones the subgrid model needs.
+template <class T>
+void sums_at(const PlanesOf<T>& p, std::ptrdiff_t c, double& drho, double& jx, double& jy) {
+  drho = jx = jy = 0.0;
+  for (int k = 0; k < d2q9::kQ; ++k) {
+    const double f = p[k][c];
+    drho += f;
+    jx += d2q9::kEx[k] * f;
+    jy += d2q9::kEy[k] * f;
+  }
 }
 
 }  // namespace
@@ -28,23 +50,31 @@ const char* collision_name(const CollisionModel& model) {
 Fluid::Fluid(const parallel::Decomposition& dec, const FluidParams& params, const SideSpecs& sides)
     : decomposition_(dec),
       params_(params),
-      populations_(LocalGrid::make(dec.box().xm, dec.box().ym)),
-      halo_(dec, populations_.grid()),
-      boundaries_(dec, populations_.grid(), sides),
+      populations_(make_populations(params.precision, LocalGrid::make(dec.box().xm, dec.box().ym))),
+      halo_(dec, grid(), params.precision),
+      boundaries_(dec, grid(), sides),
       forced_(params.force_x != 0.0 || params.force_y != 0.0) {}
 
 void Fluid::initialise(const std::function<Moments(std::int64_t, std::int64_t)>& state,
                        const std::function<void(std::int64_t, std::int64_t, const Moments&, double*)>& neq) {
   const LocalGrid& g = grid();
   const auto& box = decomposition_.box();
-  const Planes& p = populations_.current();
+  std::visit([&](auto& populations) { initialise_planes(populations.current(), state, neq); }, populations_);
+}
+
+template <class T>
+void Fluid::initialise_planes(
+    const PlanesOf<T>& p, const std::function<Moments(std::int64_t, std::int64_t)>& state,
+    const std::function<void(std::int64_t, std::int64_t, const Moments&, double*)>& neq) {
+  const LocalGrid& g = grid();
+  const auto& box = decomposition_.box();
   for (std::int64_t j = 0; j < g.ym; ++j) {
     for (std::int64_t i = 0; i < g.xm; ++i) {
       const Moments m = state(box.xs + i, box.ys + j);
       double f[d2q9::kQ];
       for (int k = 0; k < d2q9::kQ; ++k) f[k] = d2q9::equilibrium_shifted(k, m.rho, m.ux, m.uy);
       if (neq) neq(box.xs + i, box.ys + j, m, f);
-      for (int k = 0; k < d2q9::kQ; ++k) p[k][g.index(i, j)] = f[k];
+      for (int k = 0; k < d2q9::kQ; ++k) p[k][g.index(i, j)] = static_cast<T>(f[k]);
     }
   }
   const double fx = params_.force_x, fy = params_.force_y;
@@ -56,22 +86,31 @@ void Fluid::initialise(const std::function<Moments(std::int64_t, std::int64_t)>&
           for (std::int64_t j = 0; j < g.ym; ++j) {
             for (std::int64_t i = 0; i < g.xm; ++i) {
               for (int k = 1; k < d2q9::kQ; ++k) {
-                p[k][g.index(i, j)] -= 0.5 * 3.0 * d2q9::kWeight[k] * (d2q9::kEx[k] * fx + d2q9::kEy[k] * fy);
+                p[k][g.index(i, j)] =
+                    static_cast<T>(p[k][g.index(i, j)] -
+                                   0.5 * 3.0 * d2q9::kWeight[k] * (d2q9::kEx[k] * fx + d2q9::kEy[k] * fy));
               }
             }
           }
-          collide_in_place<std::decay_t<decltype(op)>, true>(p, g, op, fx, fy);
+          collide_in_place<std::decay_t<decltype(op)>, true, T>(p, g, op, fx, fy);
         } else {
-          collide_in_place<std::decay_t<decltype(op)>, false>(p, g, op, fx, fy);
+          collide_in_place<std::decay_t<decltype(op)>, false, T>(p, g, op, fx, fy);
         }
       },
       params_.collision);
 }
 
 void Fluid::stream_collide() {
+  std::visit([&](auto& populations) { stream_collide_planes(populations); }, populations_);
+}
+
+template <class Populations>
+void Fluid::stream_collide_planes(Populations& populations) {
+  using T = std::remove_const_t<
+      std::remove_pointer_t<typename std::decay_t<decltype(populations.current())>::value_type>>;
   const LocalGrid& g = grid();
-  const ConstPlanes src = as_const(populations_.current());
-  const Planes& dst = populations_.next();
+  const ConstPlanesOf<T> src = as_const(populations.current());
+  const PlanesOf<T>& dst = populations.next();
   const double fx = params_.force_x, fy = params_.force_y;
   const std::vector<ZouHeNode>& nodes = boundaries_.zou_he_nodes();
   std::visit(
@@ -85,7 +124,7 @@ void Fluid::stream_collide() {
             pull(src, cell.cell, g.stride, f);
             if (cell.interior) {
               interior_collide(f, cell);
-              for (int k = 0; k < d2q9::kQ; ++k) dst[k][cell.cell] = f[k];
+              for (int k = 0; k < d2q9::kQ; ++k) dst[k][cell.cell] = static_cast<T>(f[k]);
               continue;
             }
             double drho = 0.0, jx = 0.0, jy = 0.0;
@@ -104,16 +143,16 @@ void Fluid::stream_collide() {
             for (int s = 0; s < cell.slots; ++s) total += cell.slot[s].weight;
             if (total != 1.0) op.template collide<kForced>(fluid, fx, fy);
             partially_saturated_collide(f, fluid, rho, ux, uy, cell);
-            for (int k = 0; k < d2q9::kQ; ++k) dst[k][cell.cell] = f[k];
+            for (int k = 0; k < d2q9::kQ; ++k) dst[k][cell.cell] = static_cast<T>(f[k]);
           }
         };
         // The bulk (with the solid field where there is one) and the nodes, then the listed cells.
         auto passes = [&](auto forced_tag) {
           constexpr bool kForced = decltype(forced_tag)::value;
           if (solid_field_ != nullptr) {
-            stream_collide_rows_field<Op, kForced>(src, dst, g, 0, g.ym, op, fx, fy, *solid_field_, nodes);
+            stream_collide_rows_field<Op, kForced, T>(src, dst, g, 0, g.ym, op, fx, fy, *solid_field_, nodes);
           } else {
-            stream_collide_rows<Op, kForced>(src, dst, g, 0, g.ym, op, fx, fy, nodes);
+            stream_collide_rows<Op, kForced, T>(src, dst, g, 0, g.ym, op, fx, fy, nodes);
           }
           solid_pass(forced_tag);
         };
@@ -129,10 +168,11 @@ void Fluid::stream_collide() {
     for (int k = 0; k < d2q9::kQ; ++k)
       feq[k] = d2q9::equilibrium_shifted(k, sponge_.rho, sponge_.ux, sponge_.uy);
     for (const Sponge::Cell& c : sponge_.cells) {
-      for (int k = 0; k < d2q9::kQ; ++k) dst[k][c.cell] -= c.strength * (dst[k][c.cell] - feq[k]);
+      for (int k = 0; k < d2q9::kQ; ++k)
+        dst[k][c.cell] = static_cast<T>(dst[k][c.cell] - c.strength * (dst[k][c.cell] - feq[k]));
     }
   }
-  populations_.swap();
+  populations.swap();
 }
 
 void Fluid::set_solid_cells(std::vector<SolidCell> cells) {
@@ -168,14 +208,9 @@ double Fluid::solid_weight(std::int64_t i, std::int64_t j) const {
 }
 
 Moments Fluid::moments(std::int64_t i, std::int64_t j) const {
-  const Planes& p = populations_.current();
   const std::ptrdiff_t c = grid().index(i, j);
-  double drho = 0.0, jx = 0.0, jy = 0.0;
-  for (int k = 0; k < d2q9::kQ; ++k) {
-    drho += p[k][c];
-    jx += d2q9::kEx[k] * p[k][c];
-    jy += d2q9::kEy[k] * p[k][c];
-  }
+  double drho, jx, jy;
+  std::visit([&](const auto& p) { sums_at(p.current(), c, drho, jx, jy); }, populations_);
   // Post-collision momentum carries the whole force; the step's velocity is the half-way value.
   const double rho = 1.0 + drho;
   return Moments{rho, (jx - 0.5 * params_.force_x) / rho, (jy - 0.5 * params_.force_y) / rho};
@@ -189,15 +224,20 @@ bool Fluid::has_subgrid_model() const {
 double Fluid::eddy_viscosity(std::int64_t i, std::int64_t j) const {
   const Rr* rr = std::get_if<Rr>(&params_.collision);
   if (rr == nullptr || rr->les_factor == 0.0) return 0.0;
-  const Planes& p = populations_.current();
   const std::ptrdiff_t c = grid().index(i, j);
   double drho = 0.0, mxx = 0.0, myy = 0.0, mxy = 0.0;
-  for (int k = 0; k < d2q9::kQ; ++k) {
-    drho += p[k][c];
-    mxx += d2q9::kEx[k] * d2q9::kEx[k] * p[k][c];
-    myy += d2q9::kEy[k] * d2q9::kEy[k] * p[k][c];
-    mxy += d2q9::kEx[k] * d2q9::kEy[k] * p[k][c];
-  }
+  std::visit(
+      [&](const auto& populations) {
+        const auto& p = populations.current();
+        for (int k = 0; k < d2q9::kQ; ++k) {
+          const double f = p[k][c];
+          drho += f;
+          mxx += d2q9::kEx[k] * d2q9::kEx[k] * f;
+          myy += d2q9::kEy[k] * d2q9::kEy[k] * f;
+          mxy += d2q9::kEx[k] * d2q9::kEy[k] * f;
+        }
+      },
+      populations_);
   const Moments m = moments(i, j);
   // Hermite coefficients of the shifted populations less rho u u (docs/model.md §3.5).
   return rr->eddy_viscosity(m.rho, mxx - drho / 3.0 - m.rho * m.ux * m.ux,

@@ -1,5 +1,8 @@
 #include "bplbm/lbm/halo.hpp"
 
+#include <stdexcept>
+#include <type_traits>
+
 #include "bplbm/lbm/d2q9.hpp"
 
 namespace bplbm::lbm {
@@ -35,7 +38,9 @@ std::vector<int> pops_towards(int dx, int dy) {
 
 }  // namespace
 
-PopulationHalo::PopulationHalo(const parallel::Decomposition& dec, const LocalGrid& g) {
+PopulationHalo::PopulationHalo(const parallel::Decomposition& dec, const LocalGrid& g, Precision precision)
+    : precision_(precision), value_bytes_(precision == Precision::kSingle ? sizeof(float) : sizeof(double)) {
+  const MPI_Datatype type = precision == Precision::kSingle ? MPI_FLOAT : MPI_DOUBLE;
   for (int dy = -1; dy <= 1; ++dy) {
     for (int dx = -1; dx <= 1; ++dx) {
       if (dx == 0 && dy == 0) continue;
@@ -48,8 +53,8 @@ PopulationHalo::PopulationHalo(const parallel::Decomposition& dec, const LocalGr
       link.recv_pops = pops_towards(-dx, -dy);  // what the neighbour's edge sends into my ghost strip
       link.send_cells = strip(g, dx, dy, false);
       link.recv_cells = strip(g, dx, dy, true);
-      link.send_buffer.resize(link.send_pops.size() * link.send_cells.size());
-      link.recv_buffer.resize(link.recv_pops.size() * link.recv_cells.size());
+      link.send_buffer.resize(link.send_pops.size() * link.send_cells.size() * value_bytes_);
+      link.recv_buffer.resize(link.recv_pops.size() * link.recv_cells.size() * value_bytes_);
       links_.push_back(std::move(link));
     }
   }
@@ -57,10 +62,10 @@ PopulationHalo::PopulationHalo(const parallel::Decomposition& dec, const LocalGr
   for (Link& link : links_) {
     const int send_tag = link.direction;
     const int recv_tag = 8 - link.direction;  // the neighbour sends towards (-dx, -dy)
-    MPI_Recv_init(link.recv_buffer.data(), static_cast<int>(link.recv_buffer.size()), MPI_DOUBLE, link.rank,
-                  recv_tag, dec.comm(), &link.recv_request);
-    MPI_Send_init(link.send_buffer.data(), static_cast<int>(link.send_buffer.size()), MPI_DOUBLE, link.rank,
-                  send_tag, dec.comm(), &link.send_request);
+    MPI_Recv_init(link.recv_buffer.data(), static_cast<int>(link.recv_buffer.size() / value_bytes_), type,
+                  link.rank, recv_tag, dec.comm(), &link.recv_request);
+    MPI_Send_init(link.send_buffer.data(), static_cast<int>(link.send_buffer.size() / value_bytes_), type,
+                  link.rank, send_tag, dec.comm(), &link.send_request);
   }
   for (Link& link : links_) requests_.push_back(link.recv_request);
   for (Link& link : links_) requests_.push_back(link.send_request);
@@ -72,23 +77,26 @@ PopulationHalo::~PopulationHalo() {
   }
 }
 
-void PopulationHalo::exchange(const Planes& planes) {
+template <class T>
+void PopulationHalo::exchange(const PlanesOf<T>& planes) {
+  if ((precision_ == Precision::kSingle) != std::is_same_v<T, float>)
+    throw std::logic_error("PopulationHalo: populations of another precision than the halo's");
   if (links_.empty()) return;
   const std::size_t n = links_.size();
   MPI_Startall(static_cast<int>(n), requests_.data());  // receives first
   for (Link& link : links_) {
-    double* out = link.send_buffer.data();
+    T* out = reinterpret_cast<T*>(link.send_buffer.data());
     for (int k : link.send_pops) {
-      const double* plane = planes[k];
+      const T* plane = planes[k];
       for (std::ptrdiff_t c : link.send_cells) *out++ = plane[c];
     }
   }
   MPI_Startall(static_cast<int>(n), requests_.data() + n);
   MPI_Waitall(static_cast<int>(n), requests_.data(), MPI_STATUSES_IGNORE);
   for (Link& link : links_) {
-    const double* in = link.recv_buffer.data();
+    const T* in = reinterpret_cast<const T*>(link.recv_buffer.data());
     for (int k : link.recv_pops) {
-      double* plane = planes[k];
+      T* plane = planes[k];
       for (std::ptrdiff_t c : link.recv_cells) plane[c] = *in++;
     }
   }
@@ -97,8 +105,11 @@ void PopulationHalo::exchange(const Planes& planes) {
 
 std::size_t PopulationHalo::bytes_per_exchange() const {
   std::size_t bytes = 0;
-  for (const Link& link : links_) bytes += link.send_buffer.size() * sizeof(double);
+  for (const Link& link : links_) bytes += link.send_buffer.size();
   return bytes;
 }
+
+template void PopulationHalo::exchange(const PlanesOf<double>&);
+template void PopulationHalo::exchange(const PlanesOf<float>&);
 
 }  // namespace bplbm::lbm

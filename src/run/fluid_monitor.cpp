@@ -1,5 +1,8 @@
 #include <cmath>
+#include <cstdint>
 #include <limits>
+#include <type_traits>
+#include <vector>
 
 #include "bplbm/core/log.hpp"
 #include "bplbm/io/field_file.hpp"
@@ -202,9 +205,24 @@ void FluidMonitor::write(std::int64_t step, bool failed, bool) {
 void FluidMonitor::write_checkpoint(const std::string& path, const io::CheckpointHeader& header,
                                     const std::vector<std::pair<std::string, io::ArrayGroup>>& groups) {
   const lbm::LocalGrid& g = fluid_.grid();
-  const lbm::Planes& p = fluid_.current();
+  // Written in double either way (single-precision values convert exactly); the stored configuration
+  // names the precision, and a restart keeps it (fluid.precision is a physics key).
   std::array<io::LocalField, 9> fields;
-  for (int k = 0; k < 9; ++k) fields[k] = io::LocalField{p[k] + g.index(0, 0), g.stride};
+  std::vector<double> converted;
+  fluid_.visit_current([&](const auto& p) {
+    using T = std::remove_const_t<std::remove_pointer_t<typename std::decay_t<decltype(p)>::value_type>>;
+    if constexpr (std::is_same_v<T, double>) {
+      for (int k = 0; k < 9; ++k) fields[k] = io::LocalField{p[k] + g.index(0, 0), g.stride};
+    } else {
+      const std::size_t plane = static_cast<std::size_t>(g.plane);
+      converted.resize(9 * plane);
+      for (int k = 0; k < 9; ++k) {
+        double* out = converted.data() + static_cast<std::size_t>(k) * plane;
+        for (std::size_t n = 0; n < plane; ++n) out[n] = p[k][n];
+        fields[k] = io::LocalField{out + g.index(0, 0), g.stride};
+      }
+    }
+  });
   // The mass drift's reference travels too (group "fluid_monitor"), so that a continued run's series
   // equals a straight one's.
   std::vector<std::pair<std::string, io::ArrayGroup>> all = groups;
@@ -227,10 +245,27 @@ void FluidMonitor::validate_restart(const std::string& path, const io::Checkpoin
 
 void FluidMonitor::read_restart(const std::string& path, const io::CheckpointHeader&) {
   const lbm::LocalGrid& g = fluid_.grid();
-  const lbm::Planes& p = fluid_.current();
-  std::array<io::LocalFieldMut, 9> fields;
-  for (int k = 0; k < 9; ++k) fields[k] = io::LocalFieldMut{p[k] + g.index(0, 0), g.stride};
-  io::read_checkpoint_populations(fluid_.decomposition().comm(), path, io_box(fluid_), fields);
+  fluid_.visit_current([&](const auto& p) {
+    using T = std::remove_const_t<std::remove_pointer_t<typename std::decay_t<decltype(p)>::value_type>>;
+    std::array<io::LocalFieldMut, 9> fields;
+    if constexpr (std::is_same_v<T, double>) {
+      for (int k = 0; k < 9; ++k) fields[k] = io::LocalFieldMut{p[k] + g.index(0, 0), g.stride};
+      io::read_checkpoint_populations(fluid_.decomposition().comm(), path, io_box(fluid_), fields);
+    } else {
+      // The file holds the single-precision values in double: they convert back exactly.
+      const std::size_t plane = static_cast<std::size_t>(g.plane);
+      std::vector<double> read(9 * plane, 0.0);
+      for (int k = 0; k < 9; ++k)
+        fields[k] =
+            io::LocalFieldMut{read.data() + static_cast<std::size_t>(k) * plane + g.index(0, 0), g.stride};
+      io::read_checkpoint_populations(fluid_.decomposition().comm(), path, io_box(fluid_), fields);
+      for (int k = 0; k < 9; ++k) {
+        const double* in = read.data() + static_cast<std::size_t>(k) * plane;
+        for (std::int64_t j = 0; j < g.ym; ++j)
+          for (std::int64_t i = 0; i < g.xm; ++i) p[k][g.index(i, j)] = static_cast<float>(in[g.index(i, j)]);
+      }
+    }
+  });
   const io::ArrayGroup reference = io::read_array_group(path, "fluid_monitor");
   saved_reference_ =
       std::make_pair(reference.real_scalar("initial_mass"), reference.real_scalar("initial_mass_deviation"));

@@ -465,6 +465,9 @@ void derive(const Config& cfg, FluidSceneInput& in) {
   d.push_back(format("h = %.6g m", units.h));
   d.push_back(format("dt = %.6g s", dt));
   d.push_back(format("tau = %.8g (%s)", tau, lbm::collision_name(collision)));
+  if (in.params.precision == lbm::Precision::kSingle)
+    d.push_back(
+        "populations in single precision (f - w stored as float, computed in double; 72 B per cell update)");
   if (std::holds_alternative<lbm::Trt>(collision)) {
     d.push_back(format("tau_minus = %.8g (magic %.6g)", 1.0 / std::get<lbm::Trt>(collision).omega_minus,
                        cfg.real("fluid.trt_magic")));
@@ -584,6 +587,7 @@ FluidSceneInput read_fluid_scene(const Config& cfg, MPI_Comm comm) {
   in.time = read_time(cfg, in.geo);
   in.units = core::Units{in.geo.h, in.time.dt, in.time.rho0};
   in.params.collision = read_collision(cfg, in.time.tau);
+  in.params.precision = *core::find_by_name(lbm::kPrecisions, cfg.string("fluid.precision"));
   in.ax = cfg.real("fluid.acceleration_x");
   in.ay = cfg.real("fluid.acceleration_y");
   in.params.force_x = in.units.acceleration_to_lattice(in.ax);  // force density rho a with rho = 1 (lattice)
@@ -935,7 +939,9 @@ double memory_estimate(const Config& cfg, int ranks) {
   const bool coupled = cfg.string("scene.type") == "coupled";
   const double particles =
       coupled && cfg.given("particles.count") ? static_cast<double>(cfg.integer("particles.count")) : 0.0;
-  return 48.0 * 1024.0 * 1024.0 + cells / ranks * (coupled ? 290.0 : 225.0) + particles * 1024.0;
+  // Two sets of nine populations are 144 B of each cell's 225 (290 coupled) in double, 72 B in single.
+  const double single = cfg.string("fluid.precision") == "single" ? 72.0 : 0.0;
+  return 48.0 * 1024.0 * 1024.0 + cells / ranks * ((coupled ? 290.0 : 225.0) - single) + particles * 1024.0;
 }
 
 /// Collective: refuses (exit 2) a lattice whose estimated memory per rank exceeds what each rank may take

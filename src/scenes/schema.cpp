@@ -134,6 +134,10 @@ void add_fluid_keys(core::Schema& s) {
   s.add(real("fluid.smagorinsky_constant", "-",
              "Smagorinsky constant C of fluid.les = \"smagorinsky\" (nu_t = (C h)^2 |S|); 0.1-0.2 is usual",
              "0.1", 0, 1.0, true));
+  s.add(choice("fluid.precision",
+               "precision of the stored populations: " + core::describe(lbm::kPrecisions) +
+                   "; a restart keeps the checkpoint's",
+               "\"double\"", core::names_of(lbm::kPrecisions)));
   s.add(real("fluid.bulk_rate", "-",
              "rr: relaxation rate of the trace of the stress (bulk viscosity cs^2 (1/rate - 1/2) lattice); "
              "default: the shear rate 1/tau, as BGK; 1 damps the sound that an under-resolved shear excites",

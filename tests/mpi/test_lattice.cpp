@@ -102,6 +102,40 @@ TEST(Lattice, OpenBoundariesAreDecompositionInvariant) {
   expect_bitwise_equal(c, 60);
 }
 
+// Single precision (fluid.precision = "single"): the same kernels on float storage are decomposition
+// invariant too, on every boundary kind, and stay within the float rounding of the double run.
+TEST(Lattice, SinglePrecisionIsDecompositionInvariantAndCloseToDouble) {
+  Case periodic{23, 17, {}, {}};
+  for (auto& s : periodic.sides) s = side(lbm::SideType::kPeriodic);
+  periodic.params.collision = lbm::Rr::from_tau(0.50001, 0.17);
+  Case open{26, 18, {}, {}};
+  lbm::SideSpec left = side(lbm::SideType::kPressure);
+  left.segment_begin = 3;
+  left.segment_end = 14;
+  left.density = 1.002;
+  lbm::SideSpec right = side(lbm::SideType::kOutflow);
+  right.segment_begin = 2;
+  right.segment_end = 17;
+  open.sides = {left, right, side(lbm::SideType::kWall), side(lbm::SideType::kWall)};
+  open.params.collision = lbm::Trt::from_tau(0.6, 0.1875);
+  open.params.force_x = 1e-5;
+  for (Case c : {periodic, open}) {
+    const std::vector<double> in_double = run(c, MPI_COMM_SELF, 60);
+    c.params.precision = lbm::Precision::kSingle;
+    expect_bitwise_equal(c, 60);
+    const std::vector<double> in_single = run(c, MPI_COMM_SELF, 60);
+    // Moments of order 1 (rho - 1 ~ 0.01, u ~ 0.03): float keeps about 7 digits of f - w.
+    double worst = 0.0;
+    bool same = true;
+    for (std::size_t n = 0; n < in_double.size(); ++n) {
+      worst = std::fmax(worst, std::fabs(in_single[n] - in_double[n]));
+      same = same && in_single[n] == in_double[n];
+    }
+    EXPECT_LT(worst, 1e-6);
+    EXPECT_FALSE(same);  // it did run in single precision
+  }
+}
+
 // The field kernel's runs of eight are counted from a box's first column (docs/rank-invariance.md): every box
 // starts at a multiple of 8 where the lattice is wide enough, within 4 columns of the even split, and a
 // lattice too narrow for that still gets every column owned once.

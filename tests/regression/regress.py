@@ -206,6 +206,24 @@ def check_restart_bitwise():
     code, _, text, _ = run(cfg, "restart-other-physics", ranks=2, sets=["run.steps=400", "fluid.tau=0.7"],
                            extra=["--restart", checkpoint], expect_code=2)
     expect(code == 2 and "fluid.tau" in text, "a restart with other physics (fluid.tau) is refused with exit 2")
+    # Single precision: checkpoints hold its values exactly, so a restart is bitwise too; a restart in the
+    # other precision is refused naming the key.
+    single = ["fluid.precision=single"]
+    code, _, _, _ = run(cfg, "restart-single-straight", ranks=2, sets=["run.steps=400"] + single)
+    expect(code == 0, "single-precision straight run exits 0")
+    code, _, _, _ = run(cfg, "restart-single-first", ranks=2,
+                        sets=["run.steps=200", "output.checkpoint_interval=200"] + single)
+    checkpoint = os.path.join(ARGS.work, "restart-single-first", "checkpoint-200.h5")
+    code, s, _, _ = run(cfg, "restart-single-second", ranks=3, sets=["run.steps=400"] + single,
+                        extra=["--restart", checkpoint])
+    expect(code == 0 and s["final_step"] == 400, "single-precision restart on 3 ranks reaches step 400")
+    expect(bitwise_equal(final_fields("restart-single-straight"), final_fields("restart-single-second")),
+           "single-precision restarted fields bitwise equal to the straight run")
+    expect(not bitwise_equal(final_fields("restart-straight"), final_fields("restart-single-straight")),
+           "single- and double-precision fields differ (the key took effect)")
+    code, _, text, _ = run(cfg, "restart-single-in-double", ranks=2, sets=["run.steps=400"],
+                           extra=["--restart", checkpoint], expect_code=2)
+    expect(code == 2 and "fluid.precision" in text, "a restart in the other precision is refused with exit 2")
 
 
 def damaged_copy(source, target, how):

@@ -90,7 +90,10 @@ class BoundaryConditions {
                      const SideSpecs& sides);
 
   /// Writes the ghost populations streaming in across walls and outflow sides into `planes`.
-  void fill(const Planes& planes) const;
+  template <class T>
+  void fill(const PlanesOf<T>& planes) const {
+    for (const Copy& c : copies_) planes[c.to_pop][c.to_cell] = planes[c.from_pop][c.from_cell];
+  }
   /// The Zou-He nodes of this rank, in cell order (the kernels take them in their pass over the rows).
   const std::vector<ZouHeNode>& zou_he_nodes() const { return nodes_; }
   /// Scales the prescribed velocity of every velocity and parabolic node to `scale` times its input value

@@ -24,7 +24,8 @@ using CollisionModel = std::variant<Bgk, Trt, Mrt, Rr>;
 /// Fluid parameters in lattice units.
 struct FluidParams {
   CollisionModel collision = Bgk{1.0};
-  double force_x = 0.0, force_y = 0.0;  // body force per cell (lattice units), Guo forcing
+  double force_x = 0.0, force_y = 0.0;       // body force per cell (lattice units), Guo forcing
+  Precision precision = Precision::kDouble;  // of the stored populations; the kernels compute in double
 };
 
 /// Macroscopic state of one cell, lattice units.
@@ -64,8 +65,12 @@ class Fluid {
       const std::function<Moments(std::int64_t, std::int64_t)>& state,
       const std::function<void(std::int64_t, std::int64_t, const Moments&, double*)>& non_equilibrium);
 
-  void exchange_halo() { halo_.exchange(populations_.current()); }
-  void fill_boundaries() { boundaries_.fill(populations_.current()); }
+  void exchange_halo() {
+    std::visit([&](auto& p) { halo_.exchange(p.current()); }, populations_);
+  }
+  void fill_boundaries() {
+    std::visit([&](auto& p) { boundaries_.fill(p.current()); }, populations_);
+  }
   /// Bulk stream-collide over the owned box, then the Zou–He nodes, then the cells covered by solids
   /// (partially saturated cells), then swaps the buffers.
   void stream_collide();
@@ -100,10 +105,16 @@ class Fluid {
   /// Stats over the owned cells (local, not reduced). `speed_limit` marks cells above it as bad.
   FieldStats stats(double speed_limit) const;
 
-  const LocalGrid& grid() const { return populations_.grid(); }
-  const Populations& populations() const { return populations_; }
-  /// Mutable access to the current state (checkpoint restore).
-  const Planes& current() { return populations_.current(); }
+  const LocalGrid& grid() const {
+    return std::visit([](const auto& p) -> const LocalGrid& { return p.grid(); }, populations_);
+  }
+  Precision precision() const { return params_.precision; }
+  /// Calls f(planes) with the current (post-collision) state's planes, a PlanesOf<double> or
+  /// PlanesOf<float> by the precision (checkpoints write and restore them).
+  template <class F>
+  void visit_current(F&& f) {
+    std::visit([&](auto& p) { f(p.current()); }, populations_);
+  }
   const BoundaryConditions& boundaries() const { return boundaries_; }
   /// Scales the velocity of the velocity and parabolic boundaries (see BoundaryConditions). Not collective.
   void set_inflow_scale(double scale) { boundaries_.set_velocity_scale(scale); }
@@ -114,9 +125,16 @@ class Fluid {
   std::size_t halo_bytes() const { return halo_.bytes_per_exchange(); }
 
  private:
+  template <class T>
+  void initialise_planes(const PlanesOf<T>& p,
+                         const std::function<Moments(std::int64_t, std::int64_t)>& state,
+                         const std::function<void(std::int64_t, std::int64_t, const Moments&, double*)>& neq);
+  template <class Populations>
+  void stream_collide_planes(Populations& populations);
+
   const parallel::Decomposition& decomposition_;
   FluidParams params_;
-  Populations populations_;
+  std::variant<PopulationsOf<double>, PopulationsOf<float>> populations_;
   PopulationHalo halo_;
   BoundaryConditions boundaries_;
   std::vector<SolidCell> solid_cells_;

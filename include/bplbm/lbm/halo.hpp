@@ -14,15 +14,19 @@ namespace bplbm::lbm {
 
 class PopulationHalo {
  public:
-  /// Collective over the decomposition's communicator. Sets up buffers and persistent requests.
-  PopulationHalo(const parallel::Decomposition& decomposition, const LocalGrid& grid);
+  /// Collective over the decomposition's communicator. Sets up buffers and persistent requests for
+  /// populations stored in `precision`.
+  PopulationHalo(const parallel::Decomposition& decomposition, const LocalGrid& grid,
+                 Precision precision = Precision::kDouble);
   ~PopulationHalo();
   PopulationHalo(const PopulationHalo&) = delete;
   PopulationHalo& operator=(const PopulationHalo&) = delete;
 
   /// Fills the ghost cells of `planes` (the post-collision state) with the populations that neighbours'
   /// edge cells stream inwards. Collective with the neighbours.
-  void exchange(const Planes& planes);
+  /// T must be the precision's type (std::logic_error otherwise).
+  template <class T>
+  void exchange(const PlanesOf<T>& planes);
   /// Bytes sent per exchange by this rank.
   std::size_t bytes_per_exchange() const;
 
@@ -31,10 +35,12 @@ class PopulationHalo {
     int direction = 0;  // neighbour index (dy + 1) * 3 + (dx + 1)
     int rank = MPI_PROC_NULL;
     std::vector<int> send_pops, recv_pops;
-    std::vector<std::ptrdiff_t> send_cells, recv_cells;  // plane offsets
-    std::vector<double> send_buffer, recv_buffer;
+    std::vector<std::ptrdiff_t> send_cells, recv_cells;   // plane offsets
+    std::vector<unsigned char> send_buffer, recv_buffer;  // values of the precision's type
     MPI_Request send_request = MPI_REQUEST_NULL, recv_request = MPI_REQUEST_NULL;
   };
+  Precision precision_;
+  std::size_t value_bytes_;
   std::vector<Link> links_;
   std::vector<MPI_Request> requests_;
 };

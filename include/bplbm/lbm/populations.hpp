@@ -1,20 +1,24 @@
 // Storage of the D2Q9 populations of one rank: structure of arrays, one plane per direction, x fastest,
 // with a one-cell halo all round. Two copies (A-B pattern): the current post-collision state and the
-// buffer the next step writes into. Stored values are f_k - w_k (see collision.hpp).
+// buffer the next step writes into. Stored values are f_k - w_k (see collision.hpp), in double or in single
+// precision (fluid.precision; the kernels compute in double either way: docs/model.md §2.2).
 #pragma once
 
 #include <array>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <type_traits>
 
+#include "bplbm/core/name_table.hpp"
 #include "bplbm/lbm/d2q9.hpp"
 
 namespace bplbm::lbm {
 
 /// Local geometry of the padded planes: owned cell (i, j), 0 <= i < xm, 0 <= j < ym, sits at
 /// index(i, j) = (j + 1) * stride + (i + kPad); i = -1, xm and j = -1, ym are the halo. Owned rows start on
-/// a 64-byte boundary (kPad = 8 doubles, stride a multiple of 8) so that the kernel's stores are aligned.
+/// a multiple of 8 values (kPad = 8, stride a multiple of 8: 64 bytes in double, 32 in single) so that the
+/// kernel's stores of eight cells are aligned.
 struct LocalGrid {
   static constexpr std::ptrdiff_t kPad = 8;
   std::int64_t xm = 0, ym = 0;
@@ -39,28 +43,49 @@ struct LocalGrid {
   }
 };
 
-using Planes = std::array<double*, d2q9::kQ>;
-using ConstPlanes = std::array<const double*, d2q9::kQ>;
+/// The precision the populations are stored in (fluid.precision), by name.
+enum class Precision { kDouble, kSingle };
+inline constexpr core::NameTable<Precision, 2> kPrecisions{{
+    {"double", Precision::kDouble, "8-byte populations: 144 B per cell update"},
+    {"single", Precision::kSingle,
+     "4-byte populations stored as f - w, computed in double: 72 B per cell update (docs/model.md §2.2)"},
+}};
+static_assert(core::names_are_unique(kPrecisions));
 
-/// Two sets of nine 64-byte aligned planes. Owns its memory (RAII); first touch happens on the owning rank.
-class Populations {
+template <class T>
+using PlanesOf = std::array<T*, d2q9::kQ>;
+template <class T>
+using ConstPlanesOf = std::array<const T*, d2q9::kQ>;
+using Planes = PlanesOf<double>;
+using ConstPlanes = ConstPlanesOf<double>;
+
+/// Two sets of nine 64-byte aligned planes of T (double or float). Owns its memory (RAII); first touch
+/// happens on the owning rank.
+template <class T>
+class PopulationsOf {
  public:
-  explicit Populations(const LocalGrid& grid);
+  static_assert(std::is_same_v<T, double> || std::is_same_v<T, float>);
+  explicit PopulationsOf(const LocalGrid& grid);
   const LocalGrid& grid() const { return grid_; }
   /// The current (post-collision) state.
-  const Planes& current() const { return planes_[current_]; }
+  const PlanesOf<T>& current() const { return planes_[current_]; }
   /// The buffer the next stream-collide writes into.
-  const Planes& next() const { return planes_[1 - current_]; }
+  const PlanesOf<T>& next() const { return planes_[1 - current_]; }
   void swap() { current_ = 1 - current_; }
 
  private:
   struct FreeDeleter {
-    void operator()(double* p) const;
+    void operator()(T* p) const;
   };
   LocalGrid grid_;
-  std::unique_ptr<double[], FreeDeleter> memory_;
-  std::array<Planes, 2> planes_{};
+  std::unique_ptr<T[], FreeDeleter> memory_;
+  std::array<PlanesOf<T>, 2> planes_{};
   int current_ = 0;
 };
+
+using Populations = PopulationsOf<double>;
+
+extern template class PopulationsOf<double>;
+extern template class PopulationsOf<float>;
 
 }  // namespace bplbm::lbm

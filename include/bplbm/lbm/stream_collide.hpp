@@ -1,9 +1,10 @@
 // Fused stream-collide kernels (pull scheme). Kernel header: no MPI, no I/O, no allocation.
 //
-// Bytes per cell update: 9 populations read + 9 written = 144 B in double precision; this is the model behind
-// the roofline MLUPS = STREAM-copy bandwidth / 144 B (README, "Performance"). Where the CPU has AVX-512 the
-// vector stores bypass the cache (rows are 64-byte aligned), so, unlike STREAM copy, no line is read before
-// it is written: real traffic is the counted 144 B, not 216 B, and the ratio to STREAM can exceed 1.
+// Bytes per cell update: 9 populations read + 9 written = 144 B in double precision (72 B in single, where
+// the populations are stored as float and computed in double); this is the model behind the roofline MLUPS =
+// STREAM-copy bandwidth / 144 B (README, "Performance"). Where the CPU has AVX-512 the vector stores bypass
+// the cache (rows are 64-byte aligned), so, unlike STREAM copy, no line is read before it is written: real
+// traffic is the counted 144 B, not 216 B, and the ratio to STREAM can exceed 1.
 #pragma once
 
 #include <array>
@@ -28,7 +29,8 @@ inline std::array<std::ptrdiff_t, d2q9::kQ> pull_offsets(std::ptrdiff_t stride) 
 }
 
 /// Gathers the populations streaming into cell `c` from the post-collision state `src` (pull).
-inline void pull(const ConstPlanes& src, std::ptrdiff_t c, std::ptrdiff_t stride, double* f) {
+template <class T>
+inline void pull(const ConstPlanesOf<T>& src, std::ptrdiff_t c, std::ptrdiff_t stride, double* f) {
   const auto offset = pull_offsets(stride);
   for (int k = 0; k < d2q9::kQ; ++k) f[k] = src[k][c + offset[k]];
 }
@@ -45,13 +47,26 @@ inline constexpr int kLanes = 8;
 /// enough that hardware prefetching alone leaves memory idle (measurements: docs/kernel-notes.md).
 inline constexpr std::ptrdiff_t kPrefetchCells = 256;
 
+/// Eight floats: the stored form of eight cells' population in single precision.
+using Vec8f = float __attribute__((vector_size(32)));
+
 inline Vec8 load8(const double* p) {
   Vec8 v;
   __builtin_memcpy(&v, p, sizeof(v));
   return v;
 }
+inline Vec8 load8(const float* p) {
+  Vec8f v;
+  __builtin_memcpy(&v, p, sizeof(v));
+  return __builtin_convertvector(v, Vec8);
+}
 inline void store8(double* p, const Vec8& v) { __builtin_memcpy(p, &v, sizeof(v)); }
-/// Store to a 64-byte aligned address that bypasses the cache (no read of the line before it is written).
+inline void store8(float* p, const Vec8& v) {
+  const Vec8f w = __builtin_convertvector(v, Vec8f);
+  __builtin_memcpy(p, &w, sizeof(w));
+}
+/// Store to an aligned address (64 bytes in double, 32 in single) that bypasses the cache (no read of the
+/// line before it is written).
 inline void stream8(double* p, const Vec8& v) {
 #if defined(__AVX512F__)
   _mm512_stream_pd(p, reinterpret_cast<const __m512d&>(v));
@@ -59,10 +74,19 @@ inline void stream8(double* p, const Vec8& v) {
   store8(p, v);
 #endif
 }
+inline void stream8(float* p, const Vec8& v) {
+#if defined(__AVX512F__)
+  const Vec8f w = __builtin_convertvector(v, Vec8f);
+  _mm256_stream_ps(p, reinterpret_cast<const __m256&>(w));
+#else
+  store8(p, v);
+#endif
+}
 
 /// Gathers the populations streaming into the eight cells from plane offset c (pull), and hints the
 /// cache lines kPrefetchCells ahead in every stream.
-[[gnu::always_inline]] inline void pull8(const ConstPlanes& src, std::ptrdiff_t c,
+template <class T>
+[[gnu::always_inline]] inline void pull8(const ConstPlanesOf<T>& src, std::ptrdiff_t c,
                                          const std::array<std::ptrdiff_t, d2q9::kQ>& offset, Vec8* f) {
   for (int k = 0; k < d2q9::kQ; ++k) {
     f[k] = load8(src[k] + c + offset[k]);
@@ -72,7 +96,8 @@ inline void stream8(double* p, const Vec8& v) {
 
 /// pull8() for the n < 8 cells from plane offset c (a row's last ones), the other lanes zero (a state at
 /// rest: rho = 1, u = 0).
-inline void pull_partial8(const ConstPlanes& src, std::ptrdiff_t c, int n,
+template <class T>
+inline void pull_partial8(const ConstPlanesOf<T>& src, std::ptrdiff_t c, int n,
                           const std::array<std::ptrdiff_t, d2q9::kQ>& offset, Vec8* f) {
   for (int k = 0; k < d2q9::kQ; ++k) {
     f[k] = Vec8{};
@@ -80,17 +105,18 @@ inline void pull_partial8(const ConstPlanes& src, std::ptrdiff_t c, int n,
   }
 }
 /// Stores the first n lanes of f at plane offset c.
-inline void store_partial8(const Planes& dst, std::ptrdiff_t c, int n, const Vec8* f) {
+template <class T>
+inline void store_partial8(const PlanesOf<T>& dst, std::ptrdiff_t c, int n, const Vec8* f) {
   for (int k = 0; k < d2q9::kQ; ++k)
-    for (int l = 0; l < n; ++l) dst[k][c + l] = f[k][l];
+    for (int l = 0; l < n; ++l) dst[k][c + l] = static_cast<T>(f[k][l]);
 }
 
 /// A Zou-He node's own update, from `src` into f: its pulled populations, reconstruct_zou_he(),
 /// then the collision unless that set them. Not inlined: one compiled copy for every kernel that calls it,
 /// so that a node's result does not depend on which path of which kernel reached it (the compiler may
 /// contract a * b + c differently in different inlined copies).
-template <class Op, bool kForced>
-[[gnu::noinline]] void node_update(const ZouHeNode& node, const ConstPlanes& src, std::ptrdiff_t stride,
+template <class Op, bool kForced, class T>
+[[gnu::noinline]] void node_update(const ZouHeNode& node, const ConstPlanesOf<T>& src, std::ptrdiff_t stride,
                                    const Op& op, double fx, double fy, double* f) {
   pull(src, node.cell, stride, f);
   if (!reconstruct_zou_he(node, f)) op.template collide<kForced>(f, fx, fy);
@@ -112,12 +138,12 @@ struct NodeCursor {
   bool at(std::ptrdiff_t c, int lanes) const { return next != end && next->cell < c + lanes; }
   /// Sets the lanes of `f` (cells c..c+lanes-1, collided) that are nodes to their node_update(). The
   /// caller tests at() first (a call in the common path would change how the compiler rounds it).
-  template <class Op, bool kForced, class V>
-  void set(const ConstPlanes& src, std::ptrdiff_t c, int lanes, std::ptrdiff_t stride, const Op& op,
+  template <class Op, bool kForced, class V, class T>
+  void set(const ConstPlanesOf<T>& src, std::ptrdiff_t c, int lanes, std::ptrdiff_t stride, const Op& op,
            double fx, double fy, V* f) {
     for (; at(c, lanes); ++next) {
       double g[d2q9::kQ];
-      node_update<Op, kForced>(*next, src, stride, op, fx, fy, g);
+      node_update<Op, kForced, T>(*next, src, stride, op, fx, fy, g);
       const std::ptrdiff_t l = next->cell - c;
       for (int k = 0; k < d2q9::kQ; ++k) f[k][l] = g[k];
     }
@@ -126,9 +152,9 @@ struct NodeCursor {
 
 /// Streams and collides rows j0 <= j < j1 of the owned box: dst(x) = collide(src(x - e_k)), the nodes
 /// updated as NodeCursor::set() does.
-template <class Op, bool kForced>
-void stream_collide_rows(const ConstPlanes& src, const Planes& dst, const LocalGrid& g, std::int64_t j0,
-                         std::int64_t j1, const Op& op, double fx, double fy,
+template <class Op, bool kForced, class T>
+void stream_collide_rows(const ConstPlanesOf<T>& src, const PlanesOf<T>& dst, const LocalGrid& g,
+                         std::int64_t j0, std::int64_t j1, const Op& op, double fx, double fy,
                          const std::vector<ZouHeNode>& nodes) {
   const auto offset = pull_offsets(g.stride);
   NodeCursor node(nodes, g.index(0, j0));
@@ -166,10 +192,10 @@ using Mask8 = std::int64_t __attribute__((vector_size(64)));
 /// by interior_collide8(), runs of two solids by two_solid_collide8(), of more by field_collide8(); the row's
 /// last cells, fewer than eight, padded into one vector of field_collide8(). The nodes as NodeCursor::set()
 /// does.
-template <class Op, bool kForced>
-void stream_collide_rows_field(const ConstPlanes& src, const Planes& dst, const LocalGrid& g, std::int64_t j0,
-                               std::int64_t j1, const Op& op, double fx, double fy, SolidField& field,
-                               const std::vector<ZouHeNode>& nodes) {
+template <class Op, bool kForced, class T>
+void stream_collide_rows_field(const ConstPlanesOf<T>& src, const PlanesOf<T>& dst, const LocalGrid& g,
+                               std::int64_t j0, std::int64_t j1, const Op& op, double fx, double fy,
+                               SolidField& field, const std::vector<ZouHeNode>& nodes) {
   const auto offset = pull_offsets(g.stride);
   NodeCursor node(nodes, g.index(0, j0));
   for (std::int64_t j = j0; j < j1; ++j) {
@@ -231,15 +257,15 @@ void stream_collide_rows_field(const ConstPlanes& src, const Planes& dst, const 
 
 /// Collides the owned cells in place without streaming (used once, to turn an initial pre-collision
 /// state into the post-collision state the time loop expects).
-template <class Op, bool kForced>
-void collide_in_place(const Planes& p, const LocalGrid& g, const Op& op, double fx, double fy) {
+template <class Op, bool kForced, class T>
+void collide_in_place(const PlanesOf<T>& p, const LocalGrid& g, const Op& op, double fx, double fy) {
   for (std::int64_t j = 0; j < g.ym; ++j) {
     for (std::int64_t i = 0; i < g.xm; ++i) {
       const std::ptrdiff_t c = g.index(i, j);
       double f[9];
       for (int k = 0; k < 9; ++k) f[k] = p[k][c];
       op.template collide<kForced>(f, fx, fy);
-      for (int k = 0; k < 9; ++k) p[k][c] = f[k];
+      for (int k = 0; k < 9; ++k) p[k][c] = static_cast<T>(f[k]);
     }
   }
 }
