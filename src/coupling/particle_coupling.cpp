@@ -208,8 +208,7 @@ void ParticleCoupling::exchange_and_advance(std::int64_t step) {
     take(true);  // the ghosts' parts travel to their owners while the owned particles' are taken
     exchange_->reverse_sum(local_, 3, [&] { take(false); });
   } else {
-    take(true);
-    take(false);
+    take(false);  // replicated: every particle held is owned
     MPI_Allreduce(MPI_IN_PLACE, local_.data(), static_cast<int>(local_.size()), MPI_DOUBLE, MPI_SUM,
                   dec.comm());
   }

@@ -260,16 +260,20 @@ void ParticleExchange::agree(const std::string& error) const {
     throw core::UnstableError(message);
 }
 
-const std::vector<std::vector<char>>& ParticleExchange::swap(const std::vector<std::vector<char>>& out,
-                                                             int tag) {
-  const std::size_t n = neighbours_.size();
-  std::vector<MPI_Request> requests(n, MPI_REQUEST_NULL);
-  for (std::size_t k = 0; k < n; ++k) {
+void ParticleExchange::post_sends(const std::vector<std::vector<char>>& out, int tag, MPI_Request* requests) {
+  for (std::size_t k = 0; k < neighbours_.size(); ++k) {
     MPI_Isend(out[k].data(), static_cast<int>(out[k].size()), MPI_BYTE, neighbours_[k], tag, comm_,
               &requests[k]);
     ++stats_.messages;
     stats_.bytes += static_cast<std::int64_t>(out[k].size());
   }
+}
+
+const std::vector<std::vector<char>>& ParticleExchange::swap(const std::vector<std::vector<char>>& out,
+                                                             int tag) {
+  const std::size_t n = neighbours_.size();
+  std::vector<MPI_Request> requests(n, MPI_REQUEST_NULL);
+  post_sends(out, tag, requests.data());
   std::vector<std::vector<char>>& in = recv_buffers_;  // reused: no allocation once they are large enough
   in.resize(n);
   for (std::size_t k = 0; k < n; ++k) {
@@ -299,12 +303,7 @@ const std::vector<std::vector<char>>& ParticleExchange::swap_known(const std::ve
     MPI_Irecv(in[k].data(), static_cast<int>(expect[k]), MPI_BYTE, neighbours_[k], tag, comm_,
               &requests_[n + k]);
   }
-  for (std::size_t k = 0; k < n; ++k) {
-    MPI_Isend(out[k].data(), static_cast<int>(out[k].size()), MPI_BYTE, neighbours_[k], tag, comm_,
-              &requests_[k]);
-    ++stats_.messages;
-    stats_.bytes += static_cast<std::int64_t>(out[k].size());
-  }
+  post_sends(out, tag, requests_.data());
   if (meanwhile) meanwhile();
   statuses_.resize(2 * n);
   MPI_Waitall(static_cast<int>(2 * n), requests_.data(), statuses_.data());

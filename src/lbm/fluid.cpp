@@ -16,16 +16,7 @@ ConstPlanesOf<T> as_const(const PlanesOf<T>& p) {
   return c;
 }
 
-std::variant<PopulationsOf<double>, PopulationsOf<float>> make_populations(Precision precision,
-                                                                           const LocalGrid& grid) {
-  if (precision == Precision::kSingle)
-    return std::variant<PopulationsOf<double>, PopulationsOf<float>>(std::in_place_type<PopulationsOf<float>>,
-                                                                     grid);
-  return std::variant<PopulationsOf<double>, PopulationsOf<float>>(std::in_place_type<PopulationsOf<double>>,
-                                                                   grid);
-}
-
-/// Moments of the stored populations of plane offset c, and the second-order ones the subgrid model needs.
+/// The zeroth and first moments of the stored populations of plane offset c.
 template <class T>
 void sums_at(const PlanesOf<T>& p, std::ptrdiff_t c, double& drho, double& jx, double& jy) {
   drho = jx = jy = 0.0;
@@ -47,6 +38,11 @@ const char* collision_name(const CollisionModel& model) {
   return core::name_of(kCollisionOperators, static_cast<CollisionOperator>(model.index()));
 }
 
+Fluid::AnyPopulations Fluid::make_populations(Precision precision, const LocalGrid& grid) {
+  if (precision == Precision::kSingle) return AnyPopulations(std::in_place_type<PopulationsOf<float>>, grid);
+  return AnyPopulations(std::in_place_type<PopulationsOf<double>>, grid);
+}
+
 Fluid::Fluid(const parallel::Decomposition& dec, const FluidParams& params, const SideSpecs& sides)
     : decomposition_(dec),
       params_(params),
@@ -57,8 +53,6 @@ Fluid::Fluid(const parallel::Decomposition& dec, const FluidParams& params, cons
 
 void Fluid::initialise(const std::function<Moments(std::int64_t, std::int64_t)>& state,
                        const std::function<void(std::int64_t, std::int64_t, const Moments&, double*)>& neq) {
-  const LocalGrid& g = grid();
-  const auto& box = decomposition_.box();
   std::visit([&](auto& populations) { initialise_planes(populations.current(), state, neq); }, populations_);
 }
 
@@ -104,10 +98,8 @@ void Fluid::stream_collide() {
   std::visit([&](auto& populations) { stream_collide_planes(populations); }, populations_);
 }
 
-template <class Populations>
-void Fluid::stream_collide_planes(Populations& populations) {
-  using T = std::remove_const_t<
-      std::remove_pointer_t<typename std::decay_t<decltype(populations.current())>::value_type>>;
+template <class T>
+void Fluid::stream_collide_planes(PopulationsOf<T>& populations) {
   const LocalGrid& g = grid();
   const ConstPlanesOf<T> src = as_const(populations.current());
   const PlanesOf<T>& dst = populations.next();

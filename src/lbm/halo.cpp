@@ -39,7 +39,7 @@ std::vector<int> pops_towards(int dx, int dy) {
 }  // namespace
 
 PopulationHalo::PopulationHalo(const parallel::Decomposition& dec, const LocalGrid& g, Precision precision)
-    : precision_(precision), value_bytes_(precision == Precision::kSingle ? sizeof(float) : sizeof(double)) {
+    : precision_(precision) {
   const MPI_Datatype type = precision == Precision::kSingle ? MPI_FLOAT : MPI_DOUBLE;
   for (int dy = -1; dy <= 1; ++dy) {
     for (int dx = -1; dx <= 1; ++dx) {
@@ -53,8 +53,8 @@ PopulationHalo::PopulationHalo(const parallel::Decomposition& dec, const LocalGr
       link.recv_pops = pops_towards(-dx, -dy);  // what the neighbour's edge sends into my ghost strip
       link.send_cells = strip(g, dx, dy, false);
       link.recv_cells = strip(g, dx, dy, true);
-      link.send_buffer.resize(link.send_pops.size() * link.send_cells.size() * value_bytes_);
-      link.recv_buffer.resize(link.recv_pops.size() * link.recv_cells.size() * value_bytes_);
+      link.send_buffer.resize(link.send_pops.size() * link.send_cells.size() * value_bytes());
+      link.recv_buffer.resize(link.recv_pops.size() * link.recv_cells.size() * value_bytes());
       links_.push_back(std::move(link));
     }
   }
@@ -62,9 +62,9 @@ PopulationHalo::PopulationHalo(const parallel::Decomposition& dec, const LocalGr
   for (Link& link : links_) {
     const int send_tag = link.direction;
     const int recv_tag = 8 - link.direction;  // the neighbour sends towards (-dx, -dy)
-    MPI_Recv_init(link.recv_buffer.data(), static_cast<int>(link.recv_buffer.size() / value_bytes_), type,
+    MPI_Recv_init(link.recv_buffer.data(), static_cast<int>(link.recv_buffer.size() / value_bytes()), type,
                   link.rank, recv_tag, dec.comm(), &link.recv_request);
-    MPI_Send_init(link.send_buffer.data(), static_cast<int>(link.send_buffer.size() / value_bytes_), type,
+    MPI_Send_init(link.send_buffer.data(), static_cast<int>(link.send_buffer.size() / value_bytes()), type,
                   link.rank, send_tag, dec.comm(), &link.send_request);
   }
   for (Link& link : links_) requests_.push_back(link.recv_request);

@@ -70,6 +70,13 @@ Fields gather_fields(const lbm::Fluid& f, const core::Units& units, bool solid_f
   return out;
 }
 
+/// Copies the owned cells of plane `from` into plane `to` (same layout), converting the type.
+template <class To, class From>
+void copy_owned(const lbm::LocalGrid& g, const From* from, To* to) {
+  for (std::int64_t j = 0; j < g.ym; ++j)
+    for (std::int64_t i = 0; i < g.xm; ++i) to[g.index(i, j)] = static_cast<To>(from[g.index(i, j)]);
+}
+
 }  // namespace
 
 FluidMonitor::FluidMonitor(lbm::Fluid& fluid, const core::Units& units, std::string output_dir,
@@ -210,15 +217,14 @@ void FluidMonitor::write_checkpoint(const std::string& path, const io::Checkpoin
   std::array<io::LocalField, 9> fields;
   std::vector<double> converted;
   fluid_.visit_current([&](const auto& p) {
-    using T = std::remove_const_t<std::remove_pointer_t<typename std::decay_t<decltype(p)>::value_type>>;
-    if constexpr (std::is_same_v<T, double>) {
+    if constexpr (std::is_same_v<lbm::PlaneValue<std::decay_t<decltype(p)>>, double>) {
       for (int k = 0; k < 9; ++k) fields[k] = io::LocalField{p[k] + g.index(0, 0), g.stride};
     } else {
       const std::size_t plane = static_cast<std::size_t>(g.plane);
       converted.resize(9 * plane);
       for (int k = 0; k < 9; ++k) {
         double* out = converted.data() + static_cast<std::size_t>(k) * plane;
-        for (std::size_t n = 0; n < plane; ++n) out[n] = p[k][n];
+        copy_owned(g, p[k], out);
         fields[k] = io::LocalField{out + g.index(0, 0), g.stride};
       }
     }
@@ -246,9 +252,8 @@ void FluidMonitor::validate_restart(const std::string& path, const io::Checkpoin
 void FluidMonitor::read_restart(const std::string& path, const io::CheckpointHeader&) {
   const lbm::LocalGrid& g = fluid_.grid();
   fluid_.visit_current([&](const auto& p) {
-    using T = std::remove_const_t<std::remove_pointer_t<typename std::decay_t<decltype(p)>::value_type>>;
     std::array<io::LocalFieldMut, 9> fields;
-    if constexpr (std::is_same_v<T, double>) {
+    if constexpr (std::is_same_v<lbm::PlaneValue<std::decay_t<decltype(p)>>, double>) {
       for (int k = 0; k < 9; ++k) fields[k] = io::LocalFieldMut{p[k] + g.index(0, 0), g.stride};
       io::read_checkpoint_populations(fluid_.decomposition().comm(), path, io_box(fluid_), fields);
     } else {
@@ -259,11 +264,7 @@ void FluidMonitor::read_restart(const std::string& path, const io::CheckpointHea
         fields[k] =
             io::LocalFieldMut{read.data() + static_cast<std::size_t>(k) * plane + g.index(0, 0), g.stride};
       io::read_checkpoint_populations(fluid_.decomposition().comm(), path, io_box(fluid_), fields);
-      for (int k = 0; k < 9; ++k) {
-        const double* in = read.data() + static_cast<std::size_t>(k) * plane;
-        for (std::int64_t j = 0; j < g.ym; ++j)
-          for (std::int64_t i = 0; i < g.xm; ++i) p[k][g.index(i, j)] = static_cast<float>(in[g.index(i, j)]);
-      }
+      for (int k = 0; k < 9; ++k) copy_owned(g, read.data() + static_cast<std::size_t>(k) * plane, p[k]);
     }
   });
   const io::ArrayGroup reference = io::read_array_group(path, "fluid_monitor");

@@ -60,6 +60,22 @@ lbm::SideSpec side(lbm::SideType t) {
   return s;
 }
 
+/// An open side on cells [begin, end) of its length.
+lbm::SideSpec segment(lbm::SideType t, std::int64_t begin, std::int64_t end) {
+  lbm::SideSpec s = side(t);
+  s.segment_begin = begin;
+  s.segment_end = end;
+  return s;
+}
+
+/// The pressure inlet on the left (density 1.002) and the outflow on the right of the 26 x 18 open cases.
+lbm::SideSpec pressure_left() {
+  lbm::SideSpec s = segment(lbm::SideType::kPressure, 3, 14);
+  s.density = 1.002;
+  return s;
+}
+lbm::SideSpec outflow_right() { return segment(lbm::SideType::kOutflow, 2, 17); }
+
 TEST(Lattice, PeriodicRunIsDecompositionInvariant) {
   Case c{23, 17, {}, {}};
   for (auto& s : c.sides) s = side(lbm::SideType::kPeriodic);
@@ -86,18 +102,9 @@ TEST(Lattice, ForcedChannelWithWallsIsDecompositionInvariant) {
 TEST(Lattice, OpenBoundariesAreDecompositionInvariant) {
   // Pressure inlet on a segment of the left side, parabolic inlet at the bottom, outflow right, wall top.
   Case c{26, 18, {}, {}};
-  lbm::SideSpec left = side(lbm::SideType::kPressure);
-  left.segment_begin = 3;
-  left.segment_end = 14;
-  left.density = 1.002;
-  lbm::SideSpec bottom = side(lbm::SideType::kParabolic);
-  bottom.segment_begin = 4;
-  bottom.segment_end = 20;
+  lbm::SideSpec bottom = segment(lbm::SideType::kParabolic, 4, 20);
   bottom.velocity_max = 0.02;
-  lbm::SideSpec right = side(lbm::SideType::kOutflow);
-  right.segment_begin = 2;
-  right.segment_end = 17;
-  c.sides = {left, right, bottom, side(lbm::SideType::kWall)};
+  c.sides = {pressure_left(), outflow_right(), bottom, side(lbm::SideType::kWall)};
   c.params.collision = lbm::Mrt{1.64, 1.54, 1.9, 1.0 / 0.7};
   expect_bitwise_equal(c, 60);
 }
@@ -109,14 +116,7 @@ TEST(Lattice, SinglePrecisionIsDecompositionInvariantAndCloseToDouble) {
   for (auto& s : periodic.sides) s = side(lbm::SideType::kPeriodic);
   periodic.params.collision = lbm::Rr::from_tau(0.50001, 0.17);
   Case open{26, 18, {}, {}};
-  lbm::SideSpec left = side(lbm::SideType::kPressure);
-  left.segment_begin = 3;
-  left.segment_end = 14;
-  left.density = 1.002;
-  lbm::SideSpec right = side(lbm::SideType::kOutflow);
-  right.segment_begin = 2;
-  right.segment_end = 17;
-  open.sides = {left, right, side(lbm::SideType::kWall), side(lbm::SideType::kWall)};
+  open.sides = {pressure_left(), outflow_right(), side(lbm::SideType::kWall), side(lbm::SideType::kWall)};
   open.params.collision = lbm::Trt::from_tau(0.6, 0.1875);
   open.params.force_x = 1e-5;
   for (Case c : {periodic, open}) {

@@ -141,6 +141,8 @@ class ParticleExchange final : public Halo {
   /// Sends `out[k]` to neighbours_[k] and returns what each sent here (one message each way per neighbour).
   /// The answer is recv_buffers_, valid until the next call.
   const std::vector<std::vector<char>>& swap(const std::vector<std::vector<char>>& out, int tag);
+  /// Posts one send of `out[k]` to each neighbours_[k] into requests[k] (counted in the stats).
+  void post_sends(const std::vector<std::vector<char>>& out, int tag, MPI_Request* requests);
   /// As swap(), where `expect[k]` bytes come from neighbours_[k] (the ghost lists fix them): the receives
   /// are posted before the sends and `meanwhile` runs before the wait.
   const std::vector<std::vector<char>>& swap_known(const std::vector<std::vector<char>>& out,

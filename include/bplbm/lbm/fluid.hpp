@@ -108,7 +108,6 @@ class Fluid {
   const LocalGrid& grid() const {
     return std::visit([](const auto& p) -> const LocalGrid& { return p.grid(); }, populations_);
   }
-  Precision precision() const { return params_.precision; }
   /// Calls f(planes) with the current (post-collision) state's planes, a PlanesOf<double> or
   /// PlanesOf<float> by the precision (checkpoints write and restore them).
   template <class F>
@@ -129,12 +128,14 @@ class Fluid {
   void initialise_planes(const PlanesOf<T>& p,
                          const std::function<Moments(std::int64_t, std::int64_t)>& state,
                          const std::function<void(std::int64_t, std::int64_t, const Moments&, double*)>& neq);
-  template <class Populations>
-  void stream_collide_planes(Populations& populations);
+  template <class T>
+  void stream_collide_planes(PopulationsOf<T>& populations);
 
   const parallel::Decomposition& decomposition_;
   FluidParams params_;
-  std::variant<PopulationsOf<double>, PopulationsOf<float>> populations_;
+  using AnyPopulations = std::variant<PopulationsOf<double>, PopulationsOf<float>>;
+  static AnyPopulations make_populations(Precision precision, const LocalGrid& grid);
+  AnyPopulations populations_;
   PopulationHalo halo_;
   BoundaryConditions boundaries_;
   std::vector<SolidCell> solid_cells_;

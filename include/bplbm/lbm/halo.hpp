@@ -39,8 +39,11 @@ class PopulationHalo {
     std::vector<unsigned char> send_buffer, recv_buffer;  // values of the precision's type
     MPI_Request send_request = MPI_REQUEST_NULL, recv_request = MPI_REQUEST_NULL;
   };
+  std::size_t value_bytes() const {
+    return precision_ == Precision::kSingle ? sizeof(float) : sizeof(double);
+  }
+
   Precision precision_;
-  std::size_t value_bytes_;
   std::vector<Link> links_;
   std::vector<MPI_Request> requests_;
 };

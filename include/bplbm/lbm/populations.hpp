@@ -56,8 +56,9 @@ template <class T>
 using PlanesOf = std::array<T*, d2q9::kQ>;
 template <class T>
 using ConstPlanesOf = std::array<const T*, d2q9::kQ>;
-using Planes = PlanesOf<double>;
-using ConstPlanes = ConstPlanesOf<double>;
+/// The stored type of a PlanesOf<T> or ConstPlanesOf<T>: T.
+template <class P>
+using PlaneValue = std::remove_const_t<std::remove_pointer_t<typename P::value_type>>;
 
 /// Two sets of nine 64-byte aligned planes of T (double or float). Owns its memory (RAII); first touch
 /// happens on the owning rank.
@@ -82,8 +83,6 @@ class PopulationsOf {
   std::array<PlanesOf<T>, 2> planes_{};
   int current_ = 0;
 };
-
-using Populations = PopulationsOf<double>;
 
 extern template class PopulationsOf<double>;
 extern template class PopulationsOf<float>;
