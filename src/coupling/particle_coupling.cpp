@@ -244,7 +244,7 @@ void ParticleCoupling::exchange_and_advance(std::int64_t step) {
   dem::DemSystem::Overlap o;
   auto checks = [&] {
     bad = system_.first_nonfinite_particle();
-    o = system_.worst_overlap();
+    o = system_.force_overlap();  // the step's end: its last force evaluation was made there
   };
   if (exchange_) {
     // The ghosts' velocities of the step's end, for the next cover(). The checks run while the messages

@@ -101,6 +101,12 @@ void DemSystem::compute_forces(double dt_history) {
   std::fill(p.fx.begin(), p.fx.end(), 0.0);
   std::fill(p.fy.begin(), p.fy.end(), 0.0);
   std::fill(p.torque.begin(), p.torque.end(), 0.0);
+  Overlap worst;
+  auto record = [&](double overlap, double radius, std::int64_t id_a, std::int64_t id_b, std::int32_t wall,
+                    double x, double y) {
+    const double ratio = overlap / radius;
+    if (ratio > worst.ratio) worst = {ratio, id_a, id_b, wall, x, y};
+  };
 
   // Bonds (Wang et al. 2019, eqs. 6-7); failed bonds are compacted out in the same pass and their pair handed
   // to the contact law below, in this same evaluation.
@@ -110,6 +116,9 @@ void DemSystem::compute_forces(double dt_history) {
     for (std::size_t k = 0; k < bonds_.size(); ++k) {
       Bond& bond = bonds_[k];
       PairKinematics kin = pair_kinematics(p, bond.a, bond.b);
+      if (kin.overlap > 0.0)
+        record(kin.overlap, std::fmin(p.radius[bond.a], p.radius[bond.b]), bond.id_a, bond.id_b, -1,
+               0.5 * (p.x[bond.a] + p.x[bond.b]), 0.5 * (p.y[bond.a] + p.y[bond.b]));
       kin.overlap -= bond.rest_overlap;  // the law sees the bond's own deformation
       const BondResult r = model.compute(kin, bond.history, dt_history);
       if (r.state == BondState::kIntact) {
@@ -138,6 +147,8 @@ void DemSystem::compute_forces(double dt_history) {
       continue;
     }
     const PairKinematics kin = pair_kinematics(p, c.a, c.b);
+    record(kin.overlap, std::fmin(p.radius[c.a], p.radius[c.b]), c.id_a, c.id_b, -1,
+           0.5 * (p.x[c.a] + p.x[c.b]), 0.5 * (p.y[c.a] + p.y[c.b]));
     apply_pair_force(p, c.a, c.b, kin, contact_model_.compute(kin, c.history, dt_history));
   }
 
@@ -149,8 +160,10 @@ void DemSystem::compute_forces(double dt_history) {
       continue;
     }
     const PairKinematics kin = wall_kinematics(p, c.index, wp.n, wp.distance, wp.velocity);
+    record(kin.overlap, p.radius[c.index], c.id, -1, c.wall, p.x[c.index], p.y[c.index]);
     apply_wall_force(p, c.index, kin, contact_model_.compute(kin, c.history, dt_history));
   }
+  force_overlap_ = worst;
   forces_current_ = true;
 }
 

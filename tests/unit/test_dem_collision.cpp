@@ -91,4 +91,46 @@ TEST(DemCollision, LawsAreChosenByName) {
   EXPECT_THROW(DemSystem(DemParams{}), std::invalid_argument);  // skin not set
 }
 
+// The stability guard's worst overlap recorded by the force evaluation (force_overlap(), what the coupled
+// scenes check every lattice step) against the pass over the contact list (worst_overlap()), at the step's
+// end: the same pair and the same ratio to round-off, whether the worst is a bond, a contact or a wall.
+TEST(DemCollision, TheForceEvaluationsWorstOverlapIsTheContactListsAtTheStepsEnd) {
+  struct Case {
+    const char* worst;
+    double bond_gap, contact_gap, wall_gap;  // centre distance - radii sum (negative: overlap) [m]
+    std::int64_t id_a, id_b;
+    std::int32_t wall;
+  };
+  const Case cases[] = {{"bond", -8e-4, -3e-4, -2e-4, 0, 1, -1},
+                        {"contact", -2e-4, -9e-4, -3e-4, 2, 3, -1},
+                        {"wall", -2e-4, -3e-4, -7e-4, 4, -1, 0}};
+  for (const Case& c : cases) {
+    DemParams params;
+    params.skin = 1e-4;
+    params.contact = ContactParams{.k_n = 5e7, .k_t = 5e7, .damping_ratio = 0.5, .friction = 0.1};
+    params.bond = BondParams{.k_n = 2e7, .k_t = 2e7, .tensile_strength = 5.0, .damping_ratio = 0.5};
+    DemSystem dem(params);
+    const double r = 0.01, rho = 3000.0;
+    dem.particles().add({.id = 0, .x = 0.1, .y = 0.1, .radius = r, .density = rho});
+    dem.particles().add({.id = 1, .x = 0.1 + 2 * r + c.bond_gap, .y = 0.1, .radius = r, .density = rho});
+    ASSERT_EQ(dem.create_bonds(1e-5, /*rest_at_current=*/true), 1u);  // the bond at rest where it is
+    dem.particles().add({.id = 2, .x = 0.2, .y = 0.1, .radius = r, .density = rho, .vx = 0.01});
+    dem.particles().add(
+        {.id = 3, .x = 0.2 + 1.8 * r + c.contact_gap, .y = 0.1, .radius = 0.8 * r, .density = rho});
+    dem.particles().add({.id = 4, .x = 0.3, .y = r + c.wall_gap, .radius = r, .density = rho});
+    dem.add_wall(Wall::line({0.0, 0.0}, {0.0, 1.0}));  // the floor y = 0
+    for (int s = 0; s < 5; ++s) dem.step(1e-6);
+    const DemSystem::Overlap listed = dem.worst_overlap(), recorded = dem.force_overlap();
+    EXPECT_EQ(recorded.id_a, c.id_a) << c.worst;
+    EXPECT_EQ(recorded.id_b, c.id_b) << c.worst;
+    EXPECT_EQ(recorded.wall, c.wall) << c.worst;
+    EXPECT_EQ(listed.id_a, recorded.id_a) << c.worst;
+    EXPECT_EQ(listed.id_b, recorded.id_b) << c.worst;
+    EXPECT_GT(recorded.ratio, 0.01) << c.worst;
+    EXPECT_NEAR(recorded.ratio, listed.ratio, 1e-12 * listed.ratio) << c.worst;
+    EXPECT_NEAR(recorded.x, listed.x, 1e-15) << c.worst;
+    EXPECT_NEAR(recorded.y, listed.y, 1e-15) << c.worst;
+  }
+}
+
 }  // namespace

@@ -166,6 +166,10 @@ class DemSystem {
     double x = 0.0, y = 0.0;
   };
   Overlap worst_overlap() const;
+  /// worst_overlap() as the last force evaluation found it, at the positions it saw (after step(): the
+  /// step's end), recorded while the forces were made instead of in a pass of its own; the ratio may
+  /// differ from worst_overlap()'s by an ulp (a square root where that takes hypot).
+  const Overlap& force_overlap() const { return force_overlap_; }
   /// Number of pairs and wall contacts with a positive overlap.
   std::size_t active_contacts() const;
 
@@ -184,6 +188,7 @@ class DemSystem {
   ContactList contacts_;
   std::uint64_t bond_layout_ = ~std::uint64_t{0};
   bool forces_current_ = false;
+  Overlap force_overlap_;  // compute_forces()
   Halo* halo_ = nullptr;
   std::int64_t step_ = 0;
   double time_ = 0.0;
