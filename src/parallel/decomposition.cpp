@@ -69,7 +69,107 @@ std::vector<PetscInt> balanced_parts(PetscInt n, PetscInt parts, PetscInt align,
   return sizes;
 }
 
+/// The largest group sum of items 0..K-1 (each `parts` values, item k's at values[k * parts]) split at
+/// `cuts`, component by component.
+double bottleneck(const std::vector<double>& values, std::size_t parts,
+                  const std::vector<std::int64_t>& cuts) {
+  double worst = 0.0;
+  std::vector<double> sum(parts);
+  for (std::size_t g = 0; g + 1 < cuts.size(); ++g) {
+    std::fill(sum.begin(), sum.end(), 0.0);
+    for (std::int64_t k = cuts[g]; k < cuts[g + 1]; ++k)
+      for (std::size_t p = 0; p < parts; ++p) sum[p] += values[static_cast<std::size_t>(k) * parts + p];
+    for (const double v : sum) worst = std::max(worst, v);
+  }
+  return worst;
+}
+
+/// Cuts of items 0..K-1 into `groups` contiguous non-empty groups, each group's sum at most `bound` in every
+/// component, filled greedily (a cut where the next item would pass the bound, or where every item left must
+/// be a group of its own); empty when the bound cannot be met.
+std::vector<std::int64_t> fill_groups(const std::vector<double>& values, std::size_t parts,
+                                      std::int64_t items, std::int64_t groups, double bound) {
+  std::vector<std::int64_t> cuts{0};
+  std::vector<double> sum(parts, 0.0);
+  for (std::int64_t k = 0; k < items; ++k) {
+    const double* v = &values[static_cast<std::size_t>(k) * parts];
+    bool over = false;
+    for (std::size_t p = 0; p < parts; ++p) {
+      if (v[p] > bound) return {};
+      over = over || sum[p] + v[p] > bound;
+    }
+    const bool must = items - k == groups - static_cast<std::int64_t>(cuts.size());
+    if (k > cuts.back() && (over || must)) {
+      cuts.push_back(k);
+      if (static_cast<std::int64_t>(cuts.size()) > groups) return {};
+      std::fill(sum.begin(), sum.end(), 0.0);
+    }
+    for (std::size_t p = 0; p < parts; ++p) sum[p] += v[p];
+  }
+  cuts.push_back(items);
+  if (static_cast<std::int64_t>(cuts.size()) != groups + 1) return {};
+  return cuts;
+}
+
+/// The bottleneck partition of the items into `groups`, replacing `cuts` where it is lower; returns the
+/// largest group sum of the cuts kept.
+double best_groups(const std::vector<double>& values, std::size_t parts, std::vector<std::int64_t>& cuts) {
+  const auto items = static_cast<std::int64_t>(values.size() / parts);
+  const auto groups = static_cast<std::int64_t>(cuts.size()) - 1;
+  const double current = bottleneck(values, parts, cuts);
+  double lo = 0.0, hi = current;
+  std::vector<std::int64_t> best;
+  for (int it = 0; it < 64 && hi - lo > 1e-12 * hi; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    std::vector<std::int64_t> trial = fill_groups(values, parts, items, groups, mid);
+    if (trial.empty()) {
+      lo = mid;
+    } else {
+      hi = mid;
+      best = std::move(trial);
+    }
+  }
+  if (best.empty()) return current;
+  const double found = bottleneck(values, parts, best);
+  if (!(found < current)) return current;
+  cuts = std::move(best);
+  return found;
+}
+
 }  // namespace
+
+double refine_cuts(const std::vector<double>& work, std::int64_t bx, std::int64_t by,
+                   std::vector<std::int64_t>& x_cuts, std::vector<std::int64_t>& y_cuts) {
+  if (work.size() != static_cast<std::size_t>(bx * by) || x_cuts.size() < 2 || y_cuts.size() < 2)
+    throw std::invalid_argument("refine_cuts: a block map of bx * by values and at least one part per axis");
+  const std::size_t m = x_cuts.size() - 1, n = y_cuts.size() - 1;
+  // Items of the x partition: block columns, each with its work in every part of the y cuts; and the same
+  // the other way round.
+  auto x_items = [&] {
+    std::vector<double> v(static_cast<std::size_t>(bx) * n, 0.0);
+    for (std::size_t b = 0; b < n; ++b)
+      for (std::int64_t j = y_cuts[b]; j < y_cuts[b + 1]; ++j)
+        for (std::int64_t i = 0; i < bx; ++i)
+          v[static_cast<std::size_t>(i) * n + b] += work[static_cast<std::size_t>(j * bx + i)];
+    return v;
+  };
+  auto y_items = [&] {
+    std::vector<double> v(static_cast<std::size_t>(by) * m, 0.0);
+    for (std::int64_t j = 0; j < by; ++j)
+      for (std::size_t a = 0; a < m; ++a)
+        for (std::int64_t i = x_cuts[a]; i < x_cuts[a + 1]; ++i)
+          v[static_cast<std::size_t>(j) * m + a] += work[static_cast<std::size_t>(j * bx + i)];
+    return v;
+  };
+  double worst = bottleneck(x_items(), n, x_cuts);
+  for (int round = 0; round < 16; ++round) {
+    const double before = worst;
+    worst = best_groups(x_items(), n, x_cuts);
+    worst = best_groups(y_items(), m, y_cuts);
+    if (!(worst < before)) break;
+  }
+  return worst;
+}
 
 Decomposition::Decomposition(MPI_Comm comm, std::int64_t nx, std::int64_t ny, bool periodic_x,
                              bool periodic_y, int column_align, const Costs& costs)
@@ -123,20 +223,82 @@ Decomposition::Decomposition(MPI_Comm comm, std::int64_t nx, std::int64_t ny, bo
     check(DMDAGetInfo(da, nullptr, nullptr, nullptr, nullptr, &m, &n, nullptr, nullptr, nullptr, nullptr,
                       nullptr, nullptr, nullptr),
           "DMDAGetInfo");
+    const PetscInt petsc_m = m;
     const PetscInt *lx = nullptr, *ly = nullptr;
     check(DMDAGetOwnershipRanges(da, &lx, &ly, nullptr), "DMDAGetOwnershipRanges");
-    std::vector<PetscInt> x_parts =
-        balanced_parts(static_cast<PetscInt>(nx), m, std::max(column_align, 1), costs.columns);
-    if (x_parts.empty()) x_parts = balanced_parts(static_cast<PetscInt>(nx), m, 1, costs.columns);
-    if (x_parts.empty()) x_parts.assign(lx, lx + m);
-    std::vector<PetscInt> y_parts = costs.rows.empty()
-                                        ? std::vector<PetscInt>()
-                                        : balanced_parts(static_cast<PetscInt>(ny), n, 1, costs.rows);
-    if (y_parts.empty()) y_parts.assign(ly, ly + n);
-    if (!std::equal(x_parts.begin(), x_parts.end(), lx) || !std::equal(y_parts.begin(), y_parts.end(), ly)) {
+    const int run = costs.run;
+    const std::int64_t runs_x = run > 0 ? (nx + run - 1) / run : 0;
+    const bool have_runs = !costs.runs.empty() && run == column_align &&
+                           costs.runs.size() == static_cast<std::size_t>(runs_x * ny);
+    struct Plan {
+      std::vector<PetscInt> x_parts, y_parts;
+      double largest = 0.0;  // the largest box's estimated work (with the runs' costs), else 0
+    };
+    // The ranges of an gx × gy grid: the cuts from the marginals (PETSc's even split where there are none or
+    // the lattice is too narrow for them), then, with the runs' costs, the tensor cuts of the least largest
+    // box.
+    auto plan = [&](PetscInt gx, PetscInt gy) {
+      Plan p;
+      p.x_parts = balanced_parts(static_cast<PetscInt>(nx), gx, std::max(column_align, 1), costs.columns);
+      if (p.x_parts.empty()) p.x_parts = balanced_parts(static_cast<PetscInt>(nx), gx, 1, costs.columns);
+      if (p.x_parts.empty() && gx == m) p.x_parts.assign(lx, lx + m);
+      p.y_parts = costs.rows.empty() ? std::vector<PetscInt>()
+                                     : balanced_parts(static_cast<PetscInt>(ny), gy, 1, costs.rows);
+      if (p.y_parts.empty())
+        p.y_parts = gy == n ? std::vector<PetscInt>(ly, ly + n)
+                            : balanced_parts(static_cast<PetscInt>(ny), gy, 1, {});
+      if (!have_runs || p.x_parts.empty() || p.y_parts.empty() || runs_x < gx) return p;
+      std::vector<std::int64_t> xc{0}, yc{0};
+      bool aligned = true;
+      for (const PetscInt w : p.x_parts) {
+        xc.push_back(xc.back() + w);
+        aligned = aligned && (xc.back() % run == 0 || xc.back() == nx);
+      }
+      for (const PetscInt h : p.y_parts) yc.push_back(yc.back() + h);
+      if (!aligned) return p;
+      for (std::int64_t& c : xc) c = (c + run - 1) / run;
+      p.largest = refine_cuts(costs.runs, runs_x, static_cast<std::int64_t>(ny), xc, yc);
+      for (std::size_t a = 0; a < p.x_parts.size(); ++a)
+        p.x_parts[a] = static_cast<PetscInt>(std::min<std::int64_t>(xc[a + 1] * run, nx) - xc[a] * run);
+      for (std::size_t b = 0; b < p.y_parts.size(); ++b)
+        p.y_parts[b] = static_cast<PetscInt>(yc[b + 1] - yc[b]);
+      return p;
+    };
+    Plan chosen = plan(m, n);
+    if (chosen.x_parts.empty()) chosen.x_parts.assign(lx, lx + m);
+    // Unless the options fix the process grid: the grid whose largest box, with its halo counted as a
+    // fluid cell's work per cell, is lightest, where it beats PETSc's by more than 1 %. A tensor grid cannot
+    // follow a cost that varies along both axes, as the wellbore's cavity does; strips along one axis can,
+    // at the price of a longer halo per rank (docs/wellbore.md, "Balanced decomposition").
+    auto score = [&](const Plan& p, PetscInt gx, PetscInt gy) {
+      const double halo = (gx > 1 ? 2.0 * static_cast<double>(ny) / static_cast<double>(gy) : 0.0) +
+                          (gy > 1 ? 2.0 * static_cast<double>(nx) / static_cast<double>(gx) : 0.0);
+      return p.largest + halo;
+    };
+    if (have_runs && chosen.largest > 0.0 && !set_x && !set_y) {
+      const double petsc_score = score(chosen, m, n);
+      double best = petsc_score;
+      const PetscInt first_m = m;
+      for (PetscInt gx = 1; gx <= size_; ++gx) {
+        if (size_ % gx != 0 || gx == first_m) continue;
+        const PetscInt gy = size_ / gx;
+        if (gx > runs_x || gy > ny) continue;
+        Plan other = plan(gx, gy);
+        const double other_score = score(other, gx, gy);
+        if (other.largest > 0.0 && other_score < 0.99 * petsc_score && other_score < best) {
+          best = other_score;
+          chosen = std::move(other);
+          m = gx;
+          n = gy;
+        }
+      }
+    }
+    const bool same_grid = m == petsc_m;  // then the parts have PETSc's lengths m and n
+    if (!same_grid || !std::equal(chosen.x_parts.begin(), chosen.x_parts.end(), lx) ||
+        !std::equal(chosen.y_parts.begin(), chosen.y_parts.end(), ly)) {
       check(DMDestroy(&da), "DMDestroy");
       check(DMDACreate2d(comm, bx, by, DMDA_STENCIL_BOX, static_cast<PetscInt>(nx), static_cast<PetscInt>(ny),
-                         m, n, 1, 1, x_parts.data(), y_parts.data(), &da),
+                         m, n, 1, 1, chosen.x_parts.data(), chosen.y_parts.data(), &da),
             "DMDACreate2d with chosen ownership ranges");
       check(DMSetUp(da), "DMSetUp");
     }

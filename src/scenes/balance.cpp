@@ -74,6 +74,20 @@ parallel::Costs CostMap::marginals() const {
   return c;
 }
 
+parallel::Costs CostMap::costs() const {
+  parallel::Costs c = marginals();
+  c.run = 8;
+  c.runs.resize(run_cost_.size());
+  for (std::int64_t j = 0; j < ny_; ++j) {
+    for (std::int64_t k = 0; k < runs_x_; ++k) {
+      const auto cells = static_cast<double>(std::min<std::int64_t>(8, nx_ - 8 * k));
+      const auto at = static_cast<std::size_t>(j * runs_x_ + k);
+      c.runs[at] = cells * run_cost_[at];
+    }
+  }
+  return c;
+}
+
 double CostMap::imbalance(const std::vector<parallel::Box>& boxes) const {
   double largest = 0.0, total = 0.0;
   for (const parallel::Box& b : boxes) {

@@ -853,7 +853,7 @@ Scene build_fluid_scene(const Config& cfg, FluidSceneInput in, MPI_Comm comm) {
     if (in.balance_grains) {
       scene.decomposition.reset();  // collective, as the construction
       scene.decomposition =
-          std::make_unique<parallel::Decomposition>(comm, in.geo.nx, in.geo.ny, px, py, 8, map.marginals());
+          std::make_unique<parallel::Decomposition>(comm, in.geo.nx, in.geo.ny, px, py, 8, map.costs());
       line += format(", %.3f balanced by the grains (domain.balance)",
                      map.imbalance(scene.decomposition->all_boxes()));
     }

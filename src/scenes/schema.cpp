@@ -90,9 +90,10 @@ void add_domain_keys(core::Schema& s) {
                "how the lattice is cut over the ranks: cells (equal numbers of cells) or grains (coupled "
                "scenes: equal work as estimated from the grains at the start, a run of eight cells with a "
                "grain's edge costing domain.balance_edge_cost and one inside grains "
-               "domain.balance_interior_cost fluid cells; the start-up log gives the estimated imbalance of "
-               "both). Either way the columns are cut at multiples of 8 and -da_processors_x/y choose the "
-               "process grid (docs/model.md §9)",
+               "domain.balance_interior_cost fluid cells, the cuts those of the least largest box and the "
+               "process grid the one that lowers it most, halo counted, unless -da_processors_x/y fix it; "
+               "the start-up log gives the estimated imbalance of both). Either way the columns are cut at "
+               "multiples of 8 (docs/model.md §9)",
                "\"cells\"", {"cells", "grains"}));
   s.add(
       real("domain.balance_edge_cost", "-",

@@ -186,6 +186,44 @@ TEST(Lattice, CostsMoveTheCutsToEqualWork) {
   }
 }
 
+// With the runs' costs the cuts are the tensor cuts of the least largest box and, the options not fixing it,
+// the process grid may change: on a 128 x 128 lattice whose lower left and upper right quarters cost 3 per
+// cell and the others 1, every column and every row costs the same, so the marginals' cuts of a 2 x 2 grid
+// halve both axes and their largest box is 1.5 x the mean; strips are balanced. On any rank count the
+// largest box is within 2 % of the mean, and the x cuts stay at multiples of 8.
+TEST(Lattice, RunCostsBalanceTheLargestBox) {
+  const std::int64_t nx = 128, ny = 128, runs_x = nx / 8;
+  parallel::Costs costs;
+  costs.columns.assign(nx, 0.0);
+  costs.rows.assign(ny, 0.0);
+  costs.runs.assign(static_cast<std::size_t>(runs_x * ny), 0.0);
+  auto cell = [&](std::int64_t i, std::int64_t j) { return (i < nx / 2) == (j < ny / 2) ? 3.0 : 1.0; };
+  for (std::int64_t j = 0; j < ny; ++j) {
+    for (std::int64_t i = 0; i < nx; ++i) {
+      costs.columns[static_cast<std::size_t>(i)] += cell(i, j);
+      costs.rows[static_cast<std::size_t>(j)] += cell(i, j);
+      costs.runs[static_cast<std::size_t>(j * runs_x + i / 8)] += cell(i, j);
+    }
+  }
+  parallel::Decomposition dec(MPI_COMM_WORLD, nx, ny, false, false, 8, costs);
+  double total = 0.0, largest = 0.0;
+  std::int64_t owned = 0;
+  for (const parallel::Box& b : dec.all_boxes()) {
+    EXPECT_EQ(b.xs % 8, 0);
+    double work = 0.0;
+    for (std::int64_t j = b.ys; j < b.ys + b.ym; ++j)
+      for (std::int64_t i = b.xs; i < b.xs + b.xm; ++i) work += cell(i, j);
+    total += work;
+    largest = std::max(largest, work);
+    owned += b.xm * b.ym;
+  }
+  EXPECT_EQ(owned, nx * ny);
+  const double imbalance = largest * static_cast<double>(dec.all_boxes().size()) / total;
+  if (dec.rank() == 0)
+    std::printf("[ measured ] %d x %d: largest box / mean %.4f\n", dec.procs_x(), dec.procs_y(), imbalance);
+  EXPECT_LE(imbalance, 1.02) << dec.procs_x() << " x " << dec.procs_y();
+}
+
 TEST(Lattice, HaloSendsOnlyBoundaryPopulations) {
   parallel::Decomposition dec(MPI_COMM_WORLD, 40, 30, true, true);
   lbm::Fluid fluid(dec, lbm::FluidParams{},

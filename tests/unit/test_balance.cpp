@@ -2,6 +2,9 @@
 // its class, and the marginals and box sums add the same costs.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <numeric>
 
 #include "bplbm/scenes/balance.hpp"
@@ -57,6 +60,75 @@ TEST(Balance, TheFluidSeesTheHydraulicRadius) {
   // Cells 26.5 ... 36.5 partly or wholly covered: the runs 24-31 and 32-39 hold the edge.
   EXPECT_DOUBLE_EQ(m.rows[32], 16 * 3.0 + 48 * 1.0);
   EXPECT_DOUBLE_EQ(m.rows[20], 64.0);
+}
+
+// refine_cuts() (parallel/decomposition.hpp) on a wellbore-like block map (work 1, a half-disc cavity of
+// no work at the middle of the right side, a ring of grain edges costing 2.5 around it): from even cuts to
+// the tensor-product cuts with the least largest box, against every cut placement tried (2 x 2 and 2 x 4).
+std::vector<double> wellbore_blocks(std::int64_t b) {
+  std::vector<double> w(static_cast<std::size_t>(b * b), 1.0);
+  for (std::int64_t j = 0; j < b; ++j) {
+    for (std::int64_t i = 0; i < b; ++i) {
+      const double r = std::hypot(i + 0.5 - b, j + 0.5 - 0.5 * b) / b;
+      if (r < 0.22)
+        w[static_cast<std::size_t>(j * b + i)] = 0.0;
+      else if (r < 0.30)
+        w[static_cast<std::size_t>(j * b + i)] = 2.5;
+    }
+  }
+  return w;
+}
+
+// The largest box's work from a summed-area table (s[(j) * (b + 1) + i] = work of blocks below j, left of i).
+double largest_box(const std::vector<double>& s, std::int64_t b, const std::vector<std::int64_t>& xc,
+                   const std::vector<std::int64_t>& yc) {
+  auto at = [&](std::int64_t i, std::int64_t j) { return s[static_cast<std::size_t>(j * (b + 1) + i)]; };
+  double worst = 0.0;
+  for (std::size_t a = 0; a + 1 < xc.size(); ++a)
+    for (std::size_t c = 0; c + 1 < yc.size(); ++c)
+      worst = std::max(
+          worst, at(xc[a + 1], yc[c + 1]) - at(xc[a], yc[c + 1]) - at(xc[a + 1], yc[c]) + at(xc[a], yc[c]));
+  return worst;
+}
+
+TEST(RefineCuts, FindsTheTensorCutsWithTheLeastLargestBox) {
+  const std::int64_t b = 64;
+  const std::vector<double> w = wellbore_blocks(b);
+  const double mean_total = std::accumulate(w.begin(), w.end(), 0.0);
+  std::vector<double> sat(static_cast<std::size_t>((b + 1) * (b + 1)), 0.0);
+  for (std::int64_t j = 0; j < b; ++j)
+    for (std::int64_t i = 0; i < b; ++i)
+      sat[static_cast<std::size_t>((j + 1) * (b + 1) + i + 1)] =
+          w[static_cast<std::size_t>(j * b + i)] + sat[static_cast<std::size_t>(j * (b + 1) + i + 1)] +
+          sat[static_cast<std::size_t>((j + 1) * (b + 1) + i)] -
+          sat[static_cast<std::size_t>(j * (b + 1) + i)];
+  for (const int n : {2, 4}) {
+    std::vector<std::int64_t> xc{0, b / 2, b}, yc{0};
+    for (int k = 1; k <= n; ++k) yc.push_back(b * k / n);
+    const double even = largest_box(sat, b, xc, yc);
+    const double refined = parallel::refine_cuts(w, b, b, xc, yc);
+    EXPECT_NEAR(refined, largest_box(sat, b, xc, yc), 1e-9 * refined);
+    // Every placement of the one x cut and the n - 1 y cuts (in order, boxes not empty).
+    double best = even;
+    std::vector<std::int64_t> y(static_cast<std::size_t>(n) + 1, 0);
+    y[static_cast<std::size_t>(n)] = b;
+    auto place = [&](auto&& self, int k, std::int64_t from) -> void {
+      if (k == n) {
+        for (std::int64_t x = 1; x < b; ++x) best = std::min(best, largest_box(sat, b, {0, x, b}, y));
+        return;
+      }
+      for (std::int64_t c = from; c <= b - (n - k); ++c) {
+        y[static_cast<std::size_t>(k)] = c;
+        self(self, k + 1, c + 1);
+      }
+    };
+    place(place, 1, 1);
+    const double mean = mean_total / (2.0 * n);
+    std::printf("[ measured ] 2 x %d: largest box / mean %.4f with even cuts, %.4f refined, %.4f the best\n",
+                n, even / mean, refined / mean, best / mean);
+    EXPECT_LT(refined, even);
+    EXPECT_NEAR(refined, best, 1e-9 * best);
+  }
 }
 
 }  // namespace

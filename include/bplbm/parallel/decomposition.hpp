@@ -26,7 +26,22 @@ inline constexpr int neighbour_index(int dx, int dy) { return (dy + 1) * 3 + (dx
 struct Costs {
   std::vector<double> columns;  // nx values, or none
   std::vector<double> rows;     // ny values, or none
+  /// Optional, with both of the above: the work of every run of `run` columns of every row (ceil(nx / run)
+  /// values per row, row by row). The cuts then start from the marginals' and move, the x cuts and the y
+  /// cuts in turn, to lower the largest box's work (refine_cuts()); the x cuts stay at multiples of `run`.
+  std::vector<double> runs;
+  int run = 8;
 };
+
+/// Cuts of a grid of bx × by blocks of work (`work`, row by row) into the boxes of an m × n process grid, as
+/// block indices: x_cuts holds m + 1 values from 0 to bx, y_cuts n + 1 from 0 to by. From the cuts given,
+/// the x cuts and then the y cuts are chosen in turn, each as the partition that minimises the largest box's
+/// work while the other axis's cuts are held (a bottleneck partition, by bisection on the bound and a
+/// greedy fill), until neither lowers it. A tensor-product grid (a DMDA's) cannot balance a cost that varies
+/// along both axes the way the marginals' cuts assume it does; this finds the best such grid near them.
+/// Returns the largest box's work; deterministic (the same on every rank).
+double refine_cuts(const std::vector<double>& work, std::int64_t bx, std::int64_t by,
+                   std::vector<std::int64_t>& x_cuts, std::vector<std::int64_t>& y_cuts);
 
 class Decomposition {
  public:

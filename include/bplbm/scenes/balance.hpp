@@ -27,6 +27,8 @@ class CostMap {
           CellCosts costs);
   /// Per column and per row, for parallel::Decomposition.
   parallel::Costs marginals() const;
+  /// marginals() and the work of every run of eight (Costs::runs): the cuts then lower the largest box.
+  parallel::Costs costs() const;
   /// The largest box's work over the mean box's: 1 is a perfect balance.
   double imbalance(const std::vector<parallel::Box>& boxes) const;
   /// Fractions of the runs of eight with a grain's edge and wholly inside grains.
