@@ -223,7 +223,7 @@ Decomposition::Decomposition(MPI_Comm comm, std::int64_t nx, std::int64_t ny, bo
     check(DMDAGetInfo(da, nullptr, nullptr, nullptr, nullptr, &m, &n, nullptr, nullptr, nullptr, nullptr,
                       nullptr, nullptr, nullptr),
           "DMDAGetInfo");
-    const PetscInt petsc_m = m;
+    const PetscInt petsc_m = m, petsc_n = n;  // PETSc's grid; lx and ly are its ranges
     const PetscInt *lx = nullptr, *ly = nullptr;
     check(DMDAGetOwnershipRanges(da, &lx, &ly, nullptr), "DMDAGetOwnershipRanges");
     const int run = costs.run;
@@ -241,12 +241,12 @@ Decomposition::Decomposition(MPI_Comm comm, std::int64_t nx, std::int64_t ny, bo
       Plan p;
       p.x_parts = balanced_parts(static_cast<PetscInt>(nx), gx, std::max(column_align, 1), costs.columns);
       if (p.x_parts.empty()) p.x_parts = balanced_parts(static_cast<PetscInt>(nx), gx, 1, costs.columns);
-      if (p.x_parts.empty() && gx == m) p.x_parts.assign(lx, lx + m);
+      if (p.x_parts.empty() && gx == petsc_m) p.x_parts.assign(lx, lx + petsc_m);
       p.y_parts = costs.rows.empty() ? std::vector<PetscInt>()
                                      : balanced_parts(static_cast<PetscInt>(ny), gy, 1, costs.rows);
       if (p.y_parts.empty())
-        p.y_parts = gy == n ? std::vector<PetscInt>(ly, ly + n)
-                            : balanced_parts(static_cast<PetscInt>(ny), gy, 1, {});
+        p.y_parts = gy == petsc_n ? std::vector<PetscInt>(ly, ly + petsc_n)
+                                  : balanced_parts(static_cast<PetscInt>(ny), gy, 1, {});
       if (!have_runs || p.x_parts.empty() || p.y_parts.empty() || runs_x < gx) return p;
       std::vector<std::int64_t> xc{0}, yc{0};
       bool aligned = true;
@@ -264,8 +264,7 @@ Decomposition::Decomposition(MPI_Comm comm, std::int64_t nx, std::int64_t ny, bo
         p.y_parts[b] = static_cast<PetscInt>(yc[b + 1] - yc[b]);
       return p;
     };
-    Plan chosen = plan(m, n);
-    if (chosen.x_parts.empty()) chosen.x_parts.assign(lx, lx + m);
+    Plan chosen = plan(m, n);  // PETSc's grid always has parts (its own ranges at worst)
     // Unless the options fix the process grid: the grid whose largest box, with its halo counted as a
     // fluid cell's work per cell, is lightest, where it beats PETSc's by more than 1 %. A tensor grid cannot
     // follow a cost that varies along both axes, as the wellbore's cavity does; strips along one axis can,
@@ -278,9 +277,8 @@ Decomposition::Decomposition(MPI_Comm comm, std::int64_t nx, std::int64_t ny, bo
     if (have_runs && chosen.largest > 0.0 && !set_x && !set_y) {
       const double petsc_score = score(chosen, m, n);
       double best = petsc_score;
-      const PetscInt first_m = m;
       for (PetscInt gx = 1; gx <= size_; ++gx) {
-        if (size_ % gx != 0 || gx == first_m) continue;
+        if (size_ % gx != 0 || gx == petsc_m) continue;
         const PetscInt gy = size_ / gx;
         if (gx > runs_x || gy > ny) continue;
         Plan other = plan(gx, gy);
