@@ -154,6 +154,7 @@ void ParticleCoupling::update_discs() {
 void ParticleCoupling::cover() {
   // Particles added or removed by hand in a replicated run (a decomposed one changes at collective points).
   if (system_.particles().layout_version() != layout_ && !exchange_) assign_slots(false);
+  if (exchange_) exchange_->finish_refresh();  // the ghosts' velocities of the last step's end
   update_discs();
   coverage_.update(discs_, field_, shared_);
   if (fluid_.field_covers_node())
@@ -247,10 +248,11 @@ void ParticleCoupling::exchange_and_advance(std::int64_t step) {
     o = system_.force_overlap();  // the step's end: its last force evaluation was made there
   };
   if (exchange_) {
-    // The ghosts' velocities of the step's end, for the next cover(). The checks run while the messages
-    // travel: the ghosts' positions are already the step's, and their velocities are checked by their
-    // owners.
-    exchange_->refresh(system_, checks);
+    // The ghosts' velocities of the step's end, for the next cover(), which takes them: the messages travel
+    // while the checks, the outputs and the analysis run. The ghosts' positions are already the step's,
+    // and their velocities are checked by their owners.
+    exchange_->start_refresh(system_);
+    checks();
     if (exchange_->epoch() != epoch_) assign_slots(true);
   } else {
     checks();
@@ -268,6 +270,10 @@ void ParticleCoupling::exchange_and_advance(std::int64_t step) {
         "numerical instability at step %lld: an overlap reaches %.3g of the smaller radius (%s at %.4g, "
         "%.4g m; limit dem.max_overlap = %.3g; a smaller DEM time step or softer contacts)",
         static_cast<long long>(step), o.ratio, what.c_str(), o.x, o.y, params_.max_overlap_ratio);
+  }
+  if (defer_agreement_) {
+    step_error_ = std::move(error);
+    return;
   }
   agree_unstable(error);
 }

@@ -288,12 +288,9 @@ const std::vector<std::vector<char>>& ParticleExchange::swap(const std::vector<s
   return in;
 }
 
-const std::vector<std::vector<char>>& ParticleExchange::swap_known(const std::vector<std::vector<char>>& out,
-                                                                   const std::vector<std::size_t>& expect,
-                                                                   int tag,
-                                                                   const std::function<void()>& meanwhile) {
-  // The receives are posted first, so that an early message lands in place; the work of `meanwhile`
-  // hides the messages' latency.
+void ParticleExchange::post_known(const std::vector<std::vector<char>>& out,
+                                  const std::vector<std::size_t>& expect, int tag) {
+  // The receives are posted first, so that an early message lands in place.
   const std::size_t n = neighbours_.size();
   requests_.assign(2 * n, MPI_REQUEST_NULL);
   std::vector<std::vector<char>>& in = recv_buffers_;
@@ -304,7 +301,10 @@ const std::vector<std::vector<char>>& ParticleExchange::swap_known(const std::ve
               &requests_[n + k]);
   }
   post_sends(out, tag, requests_.data());
-  if (meanwhile) meanwhile();
+}
+
+const std::vector<std::vector<char>>& ParticleExchange::wait_known(const std::vector<std::size_t>& expect) {
+  const std::size_t n = neighbours_.size();
   statuses_.resize(2 * n);
   MPI_Waitall(static_cast<int>(2 * n), requests_.data(), statuses_.data());
   for (std::size_t k = 0; k < n; ++k) {
@@ -313,10 +313,29 @@ const std::vector<std::vector<char>>& ParticleExchange::swap_known(const std::ve
     if (static_cast<std::size_t>(count) != expect[k])
       throw std::logic_error("particle exchange: a message of the wrong length from a neighbour");
   }
-  return in;
+  return recv_buffers_;
+}
+
+const std::vector<std::vector<char>>& ParticleExchange::swap_known(const std::vector<std::vector<char>>& out,
+                                                                   const std::vector<std::size_t>& expect,
+                                                                   int tag,
+                                                                   const std::function<void()>& meanwhile) {
+  post_known(out, expect, tag);
+  if (meanwhile) meanwhile();  // hides the messages' latency
+  return wait_known(expect);
+}
+
+ParticleExchange::~ParticleExchange() {
+  // A refresh still travelling (the run ended or stopped between start_refresh() and the next step):
+  // its buffers must outlive the requests.
+  int finalized = 0;
+  MPI_Finalized(&finalized);
+  if (refreshing_ != nullptr && finalized == 0)
+    MPI_Waitall(static_cast<int>(requests_.size()), requests_.data(), MPI_STATUSES_IGNORE);
 }
 
 void ParticleExchange::distribute(DemSystem& sys, bool forces_valid) {
+  finish_refresh();
   // Every rank holds every particle: keep the owned ones (no messages), then fetch the ghosts.
   const double started = MPI_Wtime();
   const ParticleStore& p = sys.particles();
@@ -342,6 +361,7 @@ void ParticleExchange::distribute(DemSystem& sys, bool forces_valid) {
 }
 
 void ParticleExchange::update(DemSystem& sys) {
+  finish_refresh();
   ++stats_.updates;
   std::string pending;
   pending.swap(pending_error_);
@@ -352,17 +372,20 @@ void ParticleExchange::update(DemSystem& sys) {
   const double started = MPI_Wtime();
   // Bit 0: some rank's contact list is stale; bit 1: some rank has an error to raise (the lowest rank's).
   int flags = (sys.neighbours_stale() ? 1 : 0) | (pending.empty() ? 0 : 2);
+  // The ghosts' refresh travels while the flags are reduced (one message latency instead of two); on a
+  // reneighbouring step, which migrate() rebuilds the ghosts in, it was sent for nothing.
+  // Particles changed by hand since the lists were built make this rank's flag stale, and the lists
+  // are not followed.
+  if (sys.particles().layout_version() == lists_layout_) start_refresh(sys);
   MPI_Allreduce(MPI_IN_PLACE, &flags, 1, MPI_INT, MPI_BOR, comm_);
+  finish_refresh();
   if ((flags & 2) != 0) agree(pending);
-  if ((flags & 1) != 0) {
-    migrate(sys, true);
-  } else {
-    refresh_ghosts(sys);
-  }
+  if ((flags & 1) != 0) migrate(sys, true);
   stats_.seconds += MPI_Wtime() - started;
 }
 
 void ParticleExchange::rebuild(DemSystem& sys) {
+  finish_refresh();
   const double started = MPI_Wtime();
   migrate(sys, false);
   stats_.seconds += MPI_Wtime() - started;
@@ -512,10 +535,21 @@ void ParticleExchange::build_ghosts(DemSystem& sys, DemState next, std::vector<B
         core::format("DEM: rank %d could not take its particles after the exchange: %s", rank_, e.what());
   }
   agree(refused);
+  lists_layout_ = sys.particles().layout_version();
 }
 
 void ParticleExchange::refresh_ghosts(DemSystem& sys, const std::function<void()>& meanwhile) {
-  ParticleStore& p = sys.particles();
+  start_refresh(sys);
+  if (meanwhile) meanwhile();
+  finish_refresh();
+}
+
+void ParticleExchange::start_refresh(DemSystem& sys) {
+  finish_refresh();
+  if (grid_.size() == 1) return;
+  const ParticleStore& p = sys.particles();
+  if (p.layout_version() != lists_layout_)
+    throw std::logic_error("particle exchange: a ghost refresh of particles changed since the last rebuild");
   for (std::size_t k = 0; k < neighbours_.size(); ++k) {
     std::vector<char>& buf = send_buffers_[k];
     buf.resize(ghosts_[k].send.size() * sizeof(Motion));
@@ -529,7 +563,18 @@ void ParticleExchange::refresh_ghosts(DemSystem& sys, const std::function<void()
   expect_.resize(neighbours_.size());
   for (std::size_t k = 0; k < neighbours_.size(); ++k)
     expect_[k] = static_cast<std::size_t>(ghosts_[k].recv_end - ghosts_[k].recv_begin) * sizeof(Motion);
-  const std::vector<std::vector<char>>& in = swap_known(send_buffers_, expect_, kTagRefresh, meanwhile);
+  post_known(send_buffers_, expect_, kTagRefresh);
+  refreshing_ = &sys.particles();
+  refreshing_layout_ = refreshing_->layout_version();
+}
+
+void ParticleExchange::finish_refresh() {
+  if (refreshing_ == nullptr) return;
+  ParticleStore& p = *refreshing_;
+  refreshing_ = nullptr;
+  const std::vector<std::vector<char>>& in = wait_known(expect_);
+  if (p.layout_version() != refreshing_layout_)
+    throw std::logic_error("particle exchange: the particles changed while a ghost refresh travelled");
   for (std::size_t k = 0; k < neighbours_.size(); ++k) {
     const char* at = in[k].data();
     for (std::int32_t i = ghosts_[k].recv_begin; i < ghosts_[k].recv_end; ++i) {
@@ -547,6 +592,7 @@ void ParticleExchange::refresh_ghosts(DemSystem& sys, const std::function<void()
 }
 
 void ParticleExchange::forward(std::vector<double>& values, int width) {
+  finish_refresh();
   if (grid_.size() == 1) return;
   const std::size_t w = static_cast<std::size_t>(width);
   for (std::size_t k = 0; k < neighbours_.size(); ++k) {
@@ -571,6 +617,7 @@ void ParticleExchange::forward(std::vector<double>& values, int width) {
 
 void ParticleExchange::reverse_sum(std::vector<double>& values, int width,
                                    const std::function<void()>& meanwhile) {
+  finish_refresh();
   if (grid_.size() == 1) {
     if (meanwhile) meanwhile();
     return;

@@ -5,9 +5,11 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <string>
 
 #include "alternatives.hpp"
 #include "bplbm/analysis/settling.hpp"
+#include "bplbm/core/agree.hpp"
 #include "bplbm/core/error.hpp"
 #include "bplbm/core/log.hpp"
 #include "bplbm/dem/particle_exchange.hpp"
@@ -163,6 +165,7 @@ CoupledParticles install_particles(const Config& cfg, CoupledSetup setup, lbm::F
     cp.outlet_log = log;
     const std::shared_ptr<dem::DemSystem> sys = cp.system;
     auto gone = std::make_shared<std::vector<std::int64_t>>();
+    if (ex) c->defer_step_agreement();
     cp.outlet = [=](std::int64_t, double) {
       // Every rank removes the particles it holds at the outlet, ghosts too (their positions are their
       // owners'), so that no bond is left to a particle gone; each counts those it owned.
@@ -183,9 +186,15 @@ CoupledParticles install_particles(const Config& cfg, CoupledSetup setup, lbm::F
           log->last_flags.push_back(p.flags[i]);
         }
       }
-      int any = gone->empty() ? 0 : 1;
-      if (ex) MPI_Allreduce(MPI_IN_PLACE, &any, 1, MPI_INT, MPI_LOR, comm);
-      if (!any) return;
+      // Bit 0: some rank removes particles; bit 1: some rank's DEM step ended unstable (the coupling's
+      // end-of-step checks ride on this reduction: ParticleCoupling::defer_step_agreement()). Positions that
+      // are not finite fail the test above: nothing has been removed yet.
+      const std::string error = c->take_step_error();
+      int flags = (gone->empty() ? 0 : 1) | (error.empty() ? 0 : 2);
+      if (ex) MPI_Allreduce(MPI_IN_PLACE, &flags, 1, MPI_INT, MPI_BOR, comm);
+      if ((flags & 2) != 0) throw core::UnstableError(core::first_error(comm, error));
+      if ((flags & 1) == 0) return;
+      if (ex) ex->finish_refresh();  // into the ghosts' places before they change
       sys->remove_particles(*gone);
       log->removed += static_cast<std::int64_t>(log->last_ids.size());
       if (ex) ex->rebuild(*sys);

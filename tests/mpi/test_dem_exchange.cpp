@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <cstring>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "bplbm/core/error.hpp"
@@ -269,6 +270,56 @@ TEST(ParticleExchange, WorkOverlappedWithTheMessagesRunsOnceAndKeepsTheSums) {
   int refreshed = 0;
   exchange.refresh(sys, [&] { ++refreshed; });
   EXPECT_EQ(refreshed, 1);
+}
+
+/// A refresh started at a step's end (start_refresh()) leaves the ghosts as they were until it is finished,
+/// then gives them their owners' motion; any other call of the exchange finishes it first.
+TEST(ParticleExchange, AStartedRefreshReachesTheGhostsWhenFinished) {
+  double dt = 0.0;
+  DemSystem sys = bonded_block(dt);
+  dem::ParticleExchange exchange(MPI_COMM_WORLD, grid_of_world(), reach_of(sys.params(), 1e-3));
+  exchange.distribute(sys);
+  for (int step = 0; step < 100; ++step) sys.step(dt);
+  dem::ParticleStore& p = sys.particles();
+  auto mark = [&](double offset) {
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      if (p.is_ghost(i)) continue;
+      p.vx[i] = offset + static_cast<double>(p.id[i]);
+      p.omega[i] = -offset - static_cast<double>(p.id[i]);
+    }
+  };
+  auto ghosts_marked = [&](double offset) {
+    long marked = 0, ghosts = 0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      if (!p.is_ghost(i)) continue;
+      ++ghosts;
+      const double id = static_cast<double>(p.id[i]);
+      marked += p.vx[i] == offset + id && p.omega[i] == -offset - id ? 1 : 0;
+    }
+    return std::pair<long, long>{sum(marked), sum(ghosts)};
+  };
+  mark(1000.0);
+  exchange.start_refresh(sys);
+  EXPECT_EQ(ghosts_marked(1000.0).first, 0);  // not yet taken
+  exchange.finish_refresh();
+  const auto [marked, ghosts] = ghosts_marked(1000.0);
+  EXPECT_EQ(marked, ghosts);
+  int size = 1;
+  MPI_Comm_size(MPI_COMM_WORLD, &size);
+  if (size > 1) {
+    EXPECT_GT(ghosts, 0);
+  }
+  exchange.finish_refresh();  // nothing pending: nothing happens
+  // Left pending, it is finished by the next exchange (here forward()) before that one's messages.
+  mark(2000.0);
+  exchange.start_refresh(sys);
+  std::vector<double> v(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) v[i] = p.is_ghost(i) ? -1.0 : static_cast<double>(p.id[i]);
+  exchange.forward(v, 1);
+  long wrong = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) wrong += v[i] == static_cast<double>(p.id[i]) ? 0 : 1;
+  EXPECT_EQ(sum(wrong), 0);
+  EXPECT_EQ(ghosts_marked(2000.0).first, ghosts);
 }
 
 /// An error one rank found between collectives is raised on every rank by the next update(), with that

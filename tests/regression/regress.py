@@ -1106,7 +1106,7 @@ def check_bad_sample():
 def check_coupled_unstable():
     """A DEM instability inside a coupled step (settling-disc.cfg thrown at the bottom wall with
     dem.max_overlap = 1e-7): exit 3, summary.json status 'unstable', and the last fields and particles
-    written at the failing step."""
+    written at the failing step; wellbore-small.cfg decomposed stops where replicated does."""
     sets = ["particles.y=[0.0013]", "particles.velocity_y=[-0.2]", "dem.max_overlap=1e-7", "run.end_time=0.05"]
     code, s, text, _ = run(inp("settling-disc.cfg"), "coupled-unstable", sets=sets, expect_code=3)
     out = os.path.join(ARGS.work, "coupled-unstable")
@@ -1116,6 +1116,17 @@ def check_coupled_unstable():
     expect(step is not None and os.path.exists(os.path.join(out, f"fields-{step:08d}.h5")) and
            os.path.exists(os.path.join(out, f"particles-{step:08d}.h5")),
            f"fields and particles of the failing step {step} written")
+    # wellbore-small.cfg (decomposed, with an outlet) past its first contacts with dem.max_overlap = 1e-4:
+    # decomposed, the end-of-step checks ride on the outlet's reduction; it stops at the step, and with the
+    # message, of the replicated run, where every rank finds the overlap itself.
+    found = {}
+    for mode in ("decomposed", "replicated"):
+        code, s, _, _ = run(inp("wellbore-small.cfg"), "coupled-unstable-" + mode,
+                            sets=["dem.max_overlap=1e-4", "dem.parallel=" + mode], expect_code=3)
+        found[mode] = (code, s and s["status"], s and s.get("final_step"), s and s.get("message"))
+    d = found["decomposed"]
+    expect(d == found["replicated"] and d[0] == 3 and d[1] == "unstable" and "overlap" in (d[3] or ""),
+           f"wellbore-small decomposed {d[:3]} as replicated {found['replicated'][:3]}, the overlap named")
 
 
 def check_bad_input():

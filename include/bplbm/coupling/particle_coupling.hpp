@@ -15,6 +15,7 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <string>
 #include <unordered_map>
 #include <vector>
 
@@ -61,6 +62,17 @@ class ParticleCoupling {
   /// rank when a fluid force is not finite, or when afterwards a particle's state is not finite or an overlap
   /// exceeds max_overlap_ratio, naming the step and particle.
   void exchange_and_advance(std::int64_t step);
+  /// Decomposed runs (nothing otherwise): from now on exchange_and_advance() keeps the result of its
+  /// end-of-step checks (a non-finite state, an overlap past the limit) on this rank instead of agreeing it
+  /// in a reduction of its own, and the caller agrees take_step_error() in the reduction it makes next,
+  /// before the state is used (the outlet's, which every step makes anyway).
+  void defer_step_agreement() { defer_agreement_ = exchange_ != nullptr; }
+  /// The end-of-step error this rank found in the last exchange_and_advance() ("" if none), once.
+  std::string take_step_error() {
+    std::string e;
+    e.swap(step_error_);
+    return e;
+  }
 
   /// After particles were added, removed or spread between steps: the coverage follows the system's
   /// particles by id (the next cover() sees them). After restore_coverage(): every disc's fractions are
@@ -97,8 +109,10 @@ class ParticleCoupling {
   ParticleCouplingParams params_;
   std::shared_ptr<dem::ParticleExchange> exchange_;
   double dt_dem_;
-  bool open_sides_ = false;  // the lattice has Zou-He nodes somewhere (same on every rank)
-  lbm::SolidField field_;    // the discs' cells as the lattice reads them (the fluid points at it)
+  bool open_sides_ = false;       // the lattice has Zou-He nodes somewhere (same on every rank)
+  bool defer_agreement_ = false;  // defer_step_agreement()
+  std::string step_error_;        // take_step_error()
+  lbm::SolidField field_;         // the discs' cells as the lattice reads them (the fluid points at it)
   FieldCoverage coverage_;
   std::vector<lbm::SolidCell> shared_;  // scratch: cells of several discs
   // Slots: per held particle (local order) its slot; per slot the id held (-1: free) and its disc.

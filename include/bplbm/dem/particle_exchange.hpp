@@ -76,6 +76,9 @@ class ParticleExchange final : public Halo {
   /// the longest a bond gets before it breaks (and the fluid coverage's reach in coupled runs). Not
   /// collective; throws std::invalid_argument if the grid does not match the communicator.
   ParticleExchange(MPI_Comm comm, RankGrid grid, double reach);
+  ~ParticleExchange() override;
+  ParticleExchange(const ParticleExchange&) = delete;
+  ParticleExchange& operator=(const ParticleExchange&) = delete;
 
   /// Collective. From a system that holds every particle on every rank (as built from input or read from a
   /// checkpoint): keeps what this rank owns and its ghosts, the bonds and contacts of owned particles, and
@@ -100,6 +103,14 @@ class ParticleExchange final : public Halo {
       meanwhile();
     }
   }
+  /// Collective, but it only posts the messages of refresh(): the ghosts take the values sent at
+  /// finish_refresh(), which every other call of this exchange makes first. Until then the ghosts' values
+  /// are those before the messages (their velocities before the step's last kick), and `sys` must not
+  /// change its layout. The coupled step starts it at its end and finishes it before the next cover, so
+  /// that the messages travel while the outputs and the analysis run.
+  void start_refresh(DemSystem& sys);
+  /// Not collective: completes the refresh that start_refresh() posted (nothing if none is pending).
+  void finish_refresh();
   /// Not collective: an error this rank found between two collectives (e.g. a non-finite external force
   /// set before a step), raised on every rank by the next update(): its allreduce of the stale flag carries
   /// it (the lowest such rank's message), so that finding it costs no collective of its own.
@@ -145,6 +156,11 @@ class ParticleExchange final : public Halo {
   void post_sends(const std::vector<std::vector<char>>& out, int tag, MPI_Request* requests);
   /// As swap(), where `expect[k]` bytes come from neighbours_[k] (the ghost lists fix them): the receives
   /// are posted before the sends and `meanwhile` runs before the wait.
+  /// The first half of swap_known(): posts the receives of `expect[k]` bytes into recv_buffers_, then the
+  /// sends of `out[k]` (which must stay unchanged until wait_known()).
+  void post_known(const std::vector<std::vector<char>>& out, const std::vector<std::size_t>& expect, int tag);
+  /// The second half: waits for the messages of post_known() and returns recv_buffers_.
+  const std::vector<std::vector<char>>& wait_known(const std::vector<std::size_t>& expect);
   const std::vector<std::vector<char>>& swap_known(const std::vector<std::vector<char>>& out,
                                                    const std::vector<std::size_t>& expect, int tag,
                                                    const std::function<void()>& meanwhile);
@@ -162,7 +178,10 @@ class ParticleExchange final : public Halo {
   std::vector<std::size_t> expect_;
   std::vector<MPI_Request> requests_;
   std::vector<MPI_Status> statuses_;
-  std::string pending_error_;  // raise_at_next_update()
+  std::string pending_error_;            // raise_at_next_update()
+  ParticleStore* refreshing_ = nullptr;  // start_refresh()'s particles while its messages travel
+  std::uint64_t refreshing_layout_ = 0;  // and their layout_version() then
+  std::uint64_t lists_layout_ = 0;       // the particles' layout_version() the ghost lists were built for
   ExchangeStats stats_;
   std::uint64_t epoch_ = 0;
 };
