@@ -3,6 +3,7 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <vector>
 
 #include "bplbm/lbm/stream_collide.hpp"
 
@@ -239,21 +240,47 @@ double Fluid::eddy_viscosity(std::int64_t i, std::int64_t j) const {
 FieldStats Fluid::stats(double speed_limit) const {
   const LocalGrid& g = grid();
   const auto& box = decomposition_.box();
+  const double fx = params_.force_x, fy = params_.force_y;
+  // A cell near the limit is flagged here and judged by |u| itself below (|u|^2 against limit^2 may round
+  // either way).
+  const double flag2 = 0.999999 * speed_limit * speed_limit;
   FieldStats s;
-  for (std::int64_t j = 0; j < g.ym; ++j) {
-    for (std::int64_t i = 0; i < g.xm; ++i) {
-      const Moments m = moments(i, j);
-      const double speed = std::sqrt(m.ux * m.ux + m.uy * m.uy);
-      s.mass_deviation += m.rho - 1.0;
-      if (speed > s.max_speed) s.max_speed = speed;
-      const bool bad = !std::isfinite(m.rho) || !std::isfinite(speed) || m.rho <= 0.0 || speed > speed_limit;
-      if (bad && s.bad_cell < 0) {
-        s.bad_cell = (box.ys + j) * decomposition_.nx() + (box.xs + i);
-        s.bad_rho = m.rho;
-        s.bad_speed = speed;
-      }
-    }
-  }
+  double max_u2 = 0.0;
+  // Row by row: rho and |u|^2 of every cell as moments() computes them (a loop the compiler vectorises),
+  // then the mass in cell order, so that its sum is the same whatever the loop's form. sqrt is monotone
+  // and correctly rounded: the largest |u| is the root of the largest |u|^2.
+  std::vector<double> rho(static_cast<std::size_t>(g.xm)), u2(static_cast<std::size_t>(g.xm));
+  std::visit(
+      [&](const auto& populations) {
+        const auto& p = populations.current();
+        for (std::int64_t j = 0; j < g.ym; ++j) {
+          const std::ptrdiff_t row = g.index(0, j);
+          bool bad = false;
+          for (std::int64_t i = 0; i < g.xm; ++i) {
+            double drho, jx, jy;
+            sums_at(p, row + i, drho, jx, jy);
+            const double r = 1.0 + drho, ux = (jx - 0.5 * fx) / r, uy = (jy - 0.5 * fy) / r;
+            const double q = ux * ux + uy * uy;
+            rho[static_cast<std::size_t>(i)] = r;
+            u2[static_cast<std::size_t>(i)] = q;
+            max_u2 = q > max_u2 ? q : max_u2;  // a NaN is never the largest
+            bad |= !(r > 0.0) || !(q < flag2) || !std::isfinite(r);
+          }
+          for (std::int64_t i = 0; i < g.xm; ++i) s.mass_deviation += rho[static_cast<std::size_t>(i)] - 1.0;
+          if (!bad || s.bad_cell >= 0) continue;
+          for (std::int64_t i = 0; i < g.xm; ++i) {
+            const double r = rho[static_cast<std::size_t>(i)],
+                         speed = std::sqrt(u2[static_cast<std::size_t>(i)]);
+            if (std::isfinite(r) && std::isfinite(speed) && r > 0.0 && !(speed > speed_limit)) continue;
+            s.bad_cell = (box.ys + j) * decomposition_.nx() + (box.xs + i);
+            s.bad_rho = r;
+            s.bad_speed = speed;
+            break;
+          }
+        }
+      },
+      populations_);
+  s.max_speed = std::sqrt(max_u2);
   return s;
 }
 

@@ -36,6 +36,30 @@ std::vector<int> pops_towards(int dx, int dy) {
   return pops;
 }
 
+// A column strip touches one cache line per cell, a plane's row apart: the lines are hinted this many
+// cells ahead, which hardware prefetching does not do across such strides (docs/kernel-notes.md).
+constexpr std::size_t kStripPrefetch = 16;
+
+/// out[n] = plane[cells[n]], advancing out.
+template <class T>
+void gather(const T* plane, const std::vector<std::ptrdiff_t>& cells, T*& out) {
+  const std::size_t n = cells.size();
+  for (std::size_t m = 0; m < n; ++m) {
+    if (m + kStripPrefetch < n) __builtin_prefetch(plane + cells[m + kStripPrefetch], 0, 0);
+    *out++ = plane[cells[m]];
+  }
+}
+
+/// plane[cells[n]] = in[n], advancing in.
+template <class T>
+void scatter(const T*& in, const std::vector<std::ptrdiff_t>& cells, T* plane) {
+  const std::size_t n = cells.size();
+  for (std::size_t m = 0; m < n; ++m) {
+    if (m + kStripPrefetch < n) __builtin_prefetch(plane + cells[m + kStripPrefetch], 1, 0);
+    plane[cells[m]] = *in++;
+  }
+}
+
 }  // namespace
 
 PopulationHalo::PopulationHalo(const parallel::Decomposition& dec, const LocalGrid& g, Precision precision)
@@ -86,19 +110,13 @@ void PopulationHalo::exchange(const PlanesOf<T>& planes) {
   MPI_Startall(static_cast<int>(n), requests_.data());  // receives first
   for (Link& link : links_) {
     T* out = reinterpret_cast<T*>(link.send_buffer.data());
-    for (int k : link.send_pops) {
-      const T* plane = planes[k];
-      for (std::ptrdiff_t c : link.send_cells) *out++ = plane[c];
-    }
+    for (int k : link.send_pops) gather(planes[k], link.send_cells, out);
   }
   MPI_Startall(static_cast<int>(n), requests_.data() + n);
   MPI_Waitall(static_cast<int>(n), requests_.data(), MPI_STATUSES_IGNORE);
   for (Link& link : links_) {
     const T* in = reinterpret_cast<const T*>(link.recv_buffer.data());
-    for (int k : link.recv_pops) {
-      T* plane = planes[k];
-      for (std::ptrdiff_t c : link.recv_cells) plane[c] = *in++;
-    }
+    for (int k : link.recv_pops) scatter(in, link.recv_cells, planes[k]);
   }
   MPI_Waitall(static_cast<int>(n), requests_.data() + n, MPI_STATUSES_IGNORE);
 }
