@@ -209,7 +209,10 @@ template <class T>
     constexpr int kN = static_cast<int>(sizeof(T) / sizeof(double));
 #if defined(__AVX512F__)
     if constexpr (kN == 8) {
-      return (T)_mm512_sqrt_pd((__m512d)x);
+      // The masked form with every lane set: the same instruction, without the unmasked intrinsic's
+      // undefined pass-through operand (which GCC 12 warns about as maybe-uninitialized).
+      const __m512d v = (__m512d)x;
+      return (T)_mm512_mask_sqrt_pd(v, 0xFF, v);
     }
 #endif
 #if defined(__AVX__)
