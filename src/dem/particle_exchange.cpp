@@ -373,10 +373,13 @@ void ParticleExchange::update(DemSystem& sys) {
   // Bit 0: some rank's contact list is stale; bit 1: some rank has an error to raise (the lowest rank's).
   int flags = (sys.neighbours_stale() ? 1 : 0) | (pending.empty() ? 0 : 2);
   // The ghosts' refresh travels while the flags are reduced (one message latency instead of two); on a
-  // reneighbouring step, which migrate() rebuilds the ghosts in, it was sent for nothing.
-  // Particles changed by hand since the lists were built make this rank's flag stale, and the lists
-  // are not followed.
-  if (sys.particles().layout_version() == lists_layout_) start_refresh(sys);
+  // reneighbouring step, which migrate() rebuilds the ghosts in, it was sent for nothing. Particles changed
+  // by hand since the lists were built make this rank's flag stale (a rebuild for every rank): it still
+  // sends and receives the messages its neighbours expect, but blank (every rank's finish must find its
+  // messages).
+  const bool followed = sys.particles().layout_version() == lists_layout_;
+  if (!followed) flags |= 1;
+  post_refresh(sys, followed);
   MPI_Allreduce(MPI_IN_PLACE, &flags, 1, MPI_INT, MPI_BOR, comm_);
   finish_refresh();
   if ((flags & 2) != 0) agree(pending);
@@ -545,14 +548,19 @@ void ParticleExchange::refresh_ghosts(DemSystem& sys, const std::function<void()
 }
 
 void ParticleExchange::start_refresh(DemSystem& sys) {
+  if (grid_.size() > 1 && sys.particles().layout_version() != lists_layout_)
+    throw std::logic_error("particle exchange: a ghost refresh of particles changed since the last rebuild");
+  post_refresh(sys, true);
+}
+
+void ParticleExchange::post_refresh(DemSystem& sys, bool valid) {
   finish_refresh();
   if (grid_.size() == 1) return;
   const ParticleStore& p = sys.particles();
-  if (p.layout_version() != lists_layout_)
-    throw std::logic_error("particle exchange: a ghost refresh of particles changed since the last rebuild");
   for (std::size_t k = 0; k < neighbours_.size(); ++k) {
     std::vector<char>& buf = send_buffers_[k];
-    buf.resize(ghosts_[k].send.size() * sizeof(Motion));
+    buf.assign(ghosts_[k].send.size() * sizeof(Motion), 0);
+    if (!valid) continue;  // the lists' indices may be out of date
     char* at = buf.data();
     for (const std::int32_t i : ghosts_[k].send) {
       const Motion m{p.x[i], p.y[i], p.vx[i], p.vy[i], p.theta[i], p.omega[i]};
@@ -566,6 +574,7 @@ void ParticleExchange::start_refresh(DemSystem& sys) {
   post_known(send_buffers_, expect_, kTagRefresh);
   refreshing_ = &sys.particles();
   refreshing_layout_ = refreshing_->layout_version();
+  refresh_valid_ = valid;
 }
 
 void ParticleExchange::finish_refresh() {
@@ -573,6 +582,7 @@ void ParticleExchange::finish_refresh() {
   ParticleStore& p = *refreshing_;
   refreshing_ = nullptr;
   const std::vector<std::vector<char>>& in = wait_known(expect_);
+  if (!refresh_valid_) return;  // blank: this rank's particles do not follow the lists (update())
   if (p.layout_version() != refreshing_layout_)
     throw std::logic_error("particle exchange: the particles changed while a ghost refresh travelled");
   for (std::size_t k = 0; k < neighbours_.size(); ++k) {

@@ -6,6 +6,7 @@
 #include <mpi.h>
 #include <petscsys.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -320,6 +321,44 @@ TEST(ParticleExchange, AStartedRefreshReachesTheGhostsWhenFinished) {
   for (std::size_t i = 0; i < p.size(); ++i) wrong += v[i] == static_cast<double>(p.id[i]) ? 0 : 1;
   EXPECT_EQ(sum(wrong), 0);
   EXPECT_EQ(ghosts_marked(2000.0).first, ghosts);
+}
+
+/// A particle removed by hand on one rank, with no rebuild after it: that rank's ghost lists no longer
+/// follow its particles, so the next step rebuilds on every rank (its refresh still sent and received,
+/// blank) instead of refreshing by stale indices, and no rank waits for a message that never comes.
+TEST(ParticleExchange, AParticleRemovedByHandOnOneRankRebuildsEveryRank) {
+  double dt = 0.0;
+  DemSystem sys = bonded_block(dt);
+  const long total = static_cast<long>(sys.particles().size());
+  dem::ParticleExchange exchange(MPI_COMM_WORLD, grid_of_world(), reach_of(sys.params(), 1e-3));
+  exchange.distribute(sys);
+  for (int step = 0; step < 50; ++step) sys.step(dt);
+  int rank = 0, size = 1;
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  MPI_Comm_size(MPI_COMM_WORLD, &size);
+  const std::uint64_t epoch = exchange.epoch();
+  if (rank == 0) {
+    // The owned particle farthest from every other rank's box: its bonds and contacts are all here.
+    const dem::ParticleStore& p = sys.particles();
+    std::int64_t id = -1;
+    double best = -1.0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      if (p.is_ghost(i)) continue;
+      double d = 1e9;
+      for (int r = 1; r < size; ++r) d = std::min(d, exchange.grid().distance(r, p.x[i], p.y[i]));
+      if (d > best) {
+        best = d;
+        id = p.id[i];
+      }
+    }
+    ASSERT_GT(best, 2.0 * exchange.reach());
+    ASSERT_EQ(sys.remove_particles({id}), 1u);
+  }
+  for (int step = 0; step < 20; ++step) sys.step(dt);
+  EXPECT_EQ(sum(owned_count(sys)), total - 1);
+  if (size > 1) {
+    EXPECT_GT(exchange.epoch(), epoch);  // rebuilt
+  }
 }
 
 /// An error one rank found between collectives is raised on every rank by the next update(), with that

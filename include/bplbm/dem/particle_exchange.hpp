@@ -149,6 +149,9 @@ class ParticleExchange final : public Halo {
                     std::vector<WallContact> walls, bool forces_valid);
   /// Sends the owned particles' positions and velocities to the ranks that hold them as ghosts.
   void refresh_ghosts(DemSystem& sys, const std::function<void()>& meanwhile = {});
+  /// start_refresh()'s messages; `valid` false sends blank messages of the sizes the lists fix and takes
+  /// nothing from those received (this rank's particles no longer follow the lists).
+  void post_refresh(DemSystem& sys, bool valid);
   /// Sends `out[k]` to neighbours_[k] and returns what each sent here (one message each way per neighbour).
   /// The answer is recv_buffers_, valid until the next call.
   const std::vector<std::vector<char>>& swap(const std::vector<std::vector<char>>& out, int tag);
@@ -181,6 +184,7 @@ class ParticleExchange final : public Halo {
   std::string pending_error_;            // raise_at_next_update()
   ParticleStore* refreshing_ = nullptr;  // start_refresh()'s particles while its messages travel
   std::uint64_t refreshing_layout_ = 0;  // and their layout_version() then
+  bool refresh_valid_ = true;            // post_refresh()'s `valid`
   std::uint64_t lists_layout_ = 0;       // the particles' layout_version() the ghost lists were built for
   ExchangeStats stats_;
   std::uint64_t epoch_ = 0;
