@@ -541,12 +541,6 @@ void ParticleExchange::build_ghosts(DemSystem& sys, DemState next, std::vector<B
   lists_layout_ = sys.particles().layout_version();
 }
 
-void ParticleExchange::refresh_ghosts(DemSystem& sys, const std::function<void()>& meanwhile) {
-  start_refresh(sys);
-  if (meanwhile) meanwhile();
-  finish_refresh();
-}
-
 void ParticleExchange::start_refresh(DemSystem& sys) {
   if (grid_.size() > 1 && sys.particles().layout_version() != lists_layout_)
     throw std::logic_error("particle exchange: a ghost refresh of particles changed since the last rebuild");
@@ -573,7 +567,6 @@ void ParticleExchange::post_refresh(DemSystem& sys, bool valid) {
     expect_[k] = static_cast<std::size_t>(ghosts_[k].recv_end - ghosts_[k].recv_begin) * sizeof(Motion);
   post_known(send_buffers_, expect_, kTagRefresh);
   refreshing_ = &sys.particles();
-  refreshing_layout_ = refreshing_->layout_version();
   refresh_valid_ = valid;
 }
 
@@ -583,7 +576,8 @@ void ParticleExchange::finish_refresh() {
   refreshing_ = nullptr;
   const std::vector<std::vector<char>>& in = wait_known(expect_);
   if (!refresh_valid_) return;  // blank: this rank's particles do not follow the lists (update())
-  if (p.layout_version() != refreshing_layout_)
+  // The lists change only in a rebuild, which finishes a pending refresh first.
+  if (p.layout_version() != lists_layout_)
     throw std::logic_error("particle exchange: the particles changed while a ghost refresh travelled");
   for (std::size_t k = 0; k < neighbours_.size(); ++k) {
     const char* at = in[k].data();

@@ -29,6 +29,13 @@ void sums_at(const PlanesOf<T>& p, std::ptrdiff_t c, double& drho, double& jx, d
   }
 }
 
+/// A cell's density and velocity from sums_at()'s sums. The post-collision momentum carries the whole
+/// force; the step's velocity is the half-way value.
+inline Moments moments_of(double drho, double jx, double jy, double fx, double fy) {
+  const double rho = 1.0 + drho;
+  return Moments{rho, (jx - 0.5 * fx) / rho, (jy - 0.5 * fy) / rho};
+}
+
 }  // namespace
 
 const char* collision_name(const CollisionModel& model) {
@@ -204,9 +211,7 @@ Moments Fluid::moments(std::int64_t i, std::int64_t j) const {
   const std::ptrdiff_t c = grid().index(i, j);
   double drho, jx, jy;
   std::visit([&](const auto& p) { sums_at(p.current(), c, drho, jx, jy); }, populations_);
-  // Post-collision momentum carries the whole force; the step's velocity is the half-way value.
-  const double rho = 1.0 + drho;
-  return Moments{rho, (jx - 0.5 * params_.force_x) / rho, (jy - 0.5 * params_.force_y) / rho};
+  return moments_of(drho, jx, jy, params_.force_x, params_.force_y);
 }
 
 bool Fluid::has_subgrid_model() const {
@@ -259,8 +264,8 @@ FieldStats Fluid::stats(double speed_limit) const {
           for (std::int64_t i = 0; i < g.xm; ++i) {
             double drho, jx, jy;
             sums_at(p, row + i, drho, jx, jy);
-            const double r = 1.0 + drho, ux = (jx - 0.5 * fx) / r, uy = (jy - 0.5 * fy) / r;
-            const double q = ux * ux + uy * uy;
+            const Moments m = moments_of(drho, jx, jy, fx, fy);
+            const double r = m.rho, q = m.ux * m.ux + m.uy * m.uy;
             rho[static_cast<std::size_t>(i)] = r;
             u2[static_cast<std::size_t>(i)] = q;
             max_u2 = q > max_u2 ? q : max_u2;  // a NaN is never the largest

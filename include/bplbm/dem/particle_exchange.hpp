@@ -97,11 +97,9 @@ class ParticleExchange final : public Halo {
   /// while the messages travel: it may read the particles (the ghosts' positions are already those sent,
   /// their velocities not yet) but not change them.
   void refresh(DemSystem& sys, const std::function<void()>& meanwhile = {}) {
-    if (grid_.size() > 1) {
-      refresh_ghosts(sys, meanwhile);
-    } else if (meanwhile) {
-      meanwhile();
-    }
+    start_refresh(sys);
+    if (meanwhile) meanwhile();
+    finish_refresh();
   }
   /// Collective, but it only posts the messages of refresh(): the ghosts take the values sent at
   /// finish_refresh(), which every other call of this exchange makes first. Until then the ghosts' values
@@ -147,8 +145,6 @@ class ParticleExchange final : public Halo {
   /// the ghosts, keeps the interactions of owned particles once each, and restores the system to that.
   void build_ghosts(DemSystem& sys, DemState next, std::vector<Bond> bonds, std::vector<ContactPair> pairs,
                     std::vector<WallContact> walls, bool forces_valid);
-  /// Sends the owned particles' positions and velocities to the ranks that hold them as ghosts.
-  void refresh_ghosts(DemSystem& sys, const std::function<void()>& meanwhile = {});
   /// start_refresh()'s messages; `valid` false sends blank messages of the sizes the lists fix and takes
   /// nothing from those received (this rank's particles no longer follow the lists).
   void post_refresh(DemSystem& sys, bool valid);
@@ -157,13 +153,13 @@ class ParticleExchange final : public Halo {
   const std::vector<std::vector<char>>& swap(const std::vector<std::vector<char>>& out, int tag);
   /// Posts one send of `out[k]` to each neighbours_[k] into requests[k] (counted in the stats).
   void post_sends(const std::vector<std::vector<char>>& out, int tag, MPI_Request* requests);
-  /// As swap(), where `expect[k]` bytes come from neighbours_[k] (the ghost lists fix them): the receives
-  /// are posted before the sends and `meanwhile` runs before the wait.
   /// The first half of swap_known(): posts the receives of `expect[k]` bytes into recv_buffers_, then the
   /// sends of `out[k]` (which must stay unchanged until wait_known()).
   void post_known(const std::vector<std::vector<char>>& out, const std::vector<std::size_t>& expect, int tag);
   /// The second half: waits for the messages of post_known() and returns recv_buffers_.
   const std::vector<std::vector<char>>& wait_known(const std::vector<std::size_t>& expect);
+  /// As swap(), where `expect[k]` bytes come from neighbours_[k] (the ghost lists fix them): the receives
+  /// are posted before the sends and `meanwhile` runs before the wait.
   const std::vector<std::vector<char>>& swap_known(const std::vector<std::vector<char>>& out,
                                                    const std::vector<std::size_t>& expect, int tag,
                                                    const std::function<void()>& meanwhile);
@@ -183,7 +179,6 @@ class ParticleExchange final : public Halo {
   std::vector<MPI_Status> statuses_;
   std::string pending_error_;            // raise_at_next_update()
   ParticleStore* refreshing_ = nullptr;  // start_refresh()'s particles while its messages travel
-  std::uint64_t refreshing_layout_ = 0;  // and their layout_version() then
   bool refresh_valid_ = true;            // post_refresh()'s `valid`
   std::uint64_t lists_layout_ = 0;       // the particles' layout_version() the ghost lists were built for
   ExchangeStats stats_;
