@@ -181,8 +181,11 @@ TEST(Lattice, CostsMoveTheCutsToEqualWork) {
   }
   EXPECT_EQ(owned, nx * ny);
   if (dec.procs_x() == 2) {
-    for (const parallel::Box& b : dec.all_boxes())
-      if (b.xs > 0) EXPECT_EQ(b.xs, 96);  // half the work (300) at column 100: 96 and 104 tie, the lower
+    for (const parallel::Box& b : dec.all_boxes()) {
+      if (b.xs > 0) {
+        EXPECT_EQ(b.xs, 96);  // half the work (300) at column 100: 96 and 104 tie, the lower
+      }
+    }
   }
 }
 
