@@ -42,7 +42,7 @@ set(REGRESS ${BPLBM_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/regression/regress.py
     --build ${PROJECT_BINARY_DIR} --inputs ${PROJECT_SOURCE_DIR}/inputs --tools ${PROJECT_SOURCE_DIR}/tools
     --work ${CMAKE_CURRENT_BINARY_DIR}/regression-out --mpiexec ${MPIEXEC_EXECUTABLE})
 foreach(check poiseuille_trt poiseuille_bgk_order poiseuille_rr_order taylor_green_order taylor_green_rr_order
-        double_shear_layer
+        taylor_green_low_viscosity double_shear_layer
         decomposition_bitwise restart_bitwise interrupt_resume interrupt_preparation damaged_checkpoint output_dir
         io_faults bad_sample coupled_unstable
         closed_box_mass channel_pressure bad_input xdmf stability_guard dfg

@@ -466,8 +466,7 @@ void derive(const Config& cfg, FluidSceneInput& in) {
   d.push_back(format("dt = %.6g s", dt));
   d.push_back(format("tau = %.8g (%s)", tau, lbm::collision_name(collision)));
   if (in.params.precision == lbm::Precision::kSingle)
-    d.push_back(
-        "populations in single precision (f - w stored as float, computed in double; 72 B per cell update)");
+    d.push_back("populations in single precision (f - w stored and computed as float; 72 B per cell update)");
   if (std::holds_alternative<lbm::Trt>(collision)) {
     d.push_back(format("tau_minus = %.8g (magic %.6g)", 1.0 / std::get<lbm::Trt>(collision).omega_minus,
                        cfg.real("fluid.trt_magic")));

@@ -146,6 +146,21 @@ def check_taylor_green_rr_order():
                          for n in (32, 64, 128)], "error_l2_rel")
 
 
+def check_taylor_green_low_viscosity():
+    """Taylor-Green at lattice viscosity 4e-6 (tau - 1/2 = 1.2e-5, u0 = 0.01 lattice, 64^2, rr, 2e5 steps
+    on 2 ranks), in double and in single precision: nu_eff / nu within 1 % of 1 (docs/model.md §2.2;
+    measured 1.00006 and 1.00099; single lost 14 % of the viscosity when its collision made the momentum as
+    rho (j / rho) in float)."""
+    for precision in ("double", "single"):
+        code, s, _, _ = run(inp("taylor-green.cfg"), f"tg-low-viscosity-{precision}",
+                            sets=["domain.nx=64", "domain.ny=64", "fluid.collision=rr", "fluid.viscosity=6.25e-8",
+                                  "fluid.tau=0.500012", "run.end_time=3125", "output.interval=0",
+                                  f"fluid.precision={precision}"])
+        expect(code == 0, f"taylor-green at tau - 1/2 = 1.2e-5 in {precision} exits 0 (exit {code})")
+        ratio = s["viscosity_ratio"]
+        expect(abs(ratio - 1.0) <= 0.01, f"{precision}: nu_eff / nu = {ratio:.6f} within 1 % of 1")
+
+
 def check_double_shear_layer():
     """double-shear-layer.cfg (128^2, rr) at Re = 1e4, and at Re = 1e6 with the bulk rate 1 and with the
     Smagorinsky model, to t = 2 L / u0 on 2 ranks: each finishes and its kinetic energy never exceeds the

@@ -245,3 +245,97 @@ TEST(Collision, RrLanesRoundAsTheScalarCode) {
 }
 
 }  // namespace
+
+namespace {
+
+// Eight cells as lanes of the double and of the float kernel (lanes.hpp), from the same stored floats.
+struct BothLanes {
+  Vec8 d[9];
+  Float8 f[9];
+  explicit BothLanes(const std::array<std::array<double, 9>, 8>& cells) {
+    for (int k = 0; k < 9; ++k)
+      for (int l = 0; l < 8; ++l) {
+        const float stored =
+            static_cast<float>(cells[static_cast<std::size_t>(l)][static_cast<std::size_t>(k)]);
+        d[k][l] = stored;
+        f[k][l] = stored;
+      }
+  }
+  // The largest difference of the two post-collision states, and of their densities (sum f~).
+  void differences(double& population, double& density) const {
+    population = density = 0.0;
+    for (int l = 0; l < 8; ++l) {
+      double sd = 0.0, sf = 0.0;
+      for (int k = 0; k < 9; ++k) {
+        population = std::fmax(population, std::fabs(d[k][l] - f[k][l]));
+        sd += d[k][l];
+        sf += f[k][l];
+      }
+      density = std::fmax(density, std::fabs(sd - sf));
+    }
+  }
+};
+
+// The float lanes follow the double code to float rounding of the shifted populations (|f~| ~ 3e-3 here:
+// 2e-10 each), rho - 1 (their sum) included: far below the ~1e-7 by which rho - 1 differs from cell to cell
+// in the wellbore's pressure-driven flows, where rounding of rho itself (6e-8) would not be.
+TEST(Collision, FloatLanesFollowTheDoubleCodeToFloatRounding) {
+  std::mt19937 gen(5);
+  std::array<std::array<double, 9>, 8> cells;
+  for (auto& c : cells) c = random_state(gen, 1.0 + 7e-5, 0.01, -0.005);
+  const Trt trt = Trt::from_tau(0.6, 0.25);
+  const Rr rr = Rr::from_tau(0.500012, 0.1);
+  double population = 0.0, density = 0.0;
+  {
+    BothLanes s(cells);
+    trt.collide<true>(s.d, 1e-6, -2e-6);
+    trt.collide<true>(s.f, 1e-6, -2e-6);
+    s.differences(population, density);
+    EXPECT_LT(population, 3e-9) << "trt";
+    EXPECT_LT(density, 2e-9) << "trt";
+  }
+  {
+    BothLanes s(cells);
+    rr.collide<false>(s.d, 0.0, 0.0);
+    rr.collide<false>(s.f, 0.0, 0.0);
+    s.differences(population, density);
+    EXPECT_LT(population, 3e-9) << "rr + Smagorinsky";
+    EXPECT_LT(density, 2e-9) << "rr + Smagorinsky";
+  }
+}
+
+// A grain's deep interior in float: the equilibrium at the solid's velocity keeps each cell's rho - 1 to
+// float rounding of the populations (|f~| ~ 1e-4 here: ~1e-11), not of 1 + (rho - 1), which keeps only
+// rho - 1's first digits (6e-8 of ~3e-4).
+TEST(Collision, FloatInteriorKeepsTheDensityOfEachCell) {
+  std::mt19937 gen(9);
+  std::array<std::array<double, 9>, 8> cells;
+  for (auto& c : cells) c = random_state(gen, 1.0 + 7e-5, 0.001, 0.0);
+  SolidField field;
+  field.x = {3.0};
+  field.y = {0.5};
+  field.ux = {1e-4};
+  field.uy = {-2e-4};
+  field.omega = {1e-5};
+  field.momentum.assign(3, 0.0);
+  BothLanes s(cells);
+  double before[8];
+  for (int l = 0; l < 8; ++l) {
+    before[l] = 0.0;
+    for (int k = 0; k < 9; ++k) before[l] += s.f[k][l];
+  }
+  MomentumRun run;
+  interior_collide8(s.d, field, run, 0, 0, 0);
+  interior_collide8(s.f, field, run, 0, 0, 0);
+  double population = 0.0, density = 0.0;
+  s.differences(population, density);
+  EXPECT_LT(density, 2e-10);
+  EXPECT_LT(population, 2e-10);
+  for (int l = 0; l < 8; ++l) {
+    double after = 0.0;
+    for (int k = 0; k < 9; ++k) after += s.f[k][l];
+    EXPECT_NEAR(after, before[l], 2e-10) << "lane " << l;
+  }
+}
+
+}  // namespace

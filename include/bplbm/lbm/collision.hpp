@@ -16,6 +16,7 @@
 
 #include "bplbm/core/name_table.hpp"
 #include "bplbm/lbm/d2q9.hpp"
+#include "bplbm/lbm/lanes.hpp"
 
 namespace bplbm::lbm {
 
@@ -95,13 +96,29 @@ struct Trt {
     const T usq = 1.5 * (ux * ux + uy * uy);
     const double sp = 1.0 - 0.5 * omega_plus, sm = 1.0 - 0.5 * omega_minus;
     const T uf = ux * fx + uy * fy;
+    // The antisymmetric equilibria's rho u: in float the populations' own momentum j + F/2, since rho (j /
+    // rho) differs from it by a rounding every step (Rr::post_collision); in double rho u.
+    T mx = rho * ux, my = rho * uy;
+    if constexpr (std::is_same_v<T, Float8>) {
+      mx = f[1] - f[3] + f[5] - f[6] - f[7] + f[8];
+      my = f[2] - f[4] + f[5] + f[6] - f[7] - f[8];
+      if constexpr (kForced) {
+        mx += 0.5 * fx;
+        my += 0.5 * fy;
+      }
+    }
     // Rest population: purely symmetric.
     f[0] += omega_plus * (kW0 * (drho - rho * usq) - f[0]);
     if constexpr (kForced) f[0] += sp * kW0 * (-3.0 * uf);
-    // Pairs (k, opposite k), written out so that the compiler vectorises across cells.
-    auto pair = [&](T& fk, T& fo, double w, T eu, double ef) {
+    // Pairs (k, opposite k), written out so that the compiler vectorises across cells; em = e . (rho u).
+    auto pair = [&](T& fk, T& fo, double w, T eu, T em, double ef) {
       const T eq_plus = w * (drho + rho * (4.5 * eu * eu - usq));
-      const T eq_minus = w * rho * 3.0 * eu;
+      T eq_minus;
+      if constexpr (std::is_same_v<T, Float8>) {
+        eq_minus = w * 3.0 * em;
+      } else {
+        eq_minus = w * rho * 3.0 * eu;
+      }
       const T f_plus = 0.5 * (fk + fo), f_minus = 0.5 * (fk - fo);
       T d_plus = omega_plus * (eq_plus - f_plus);
       T d_minus = omega_minus * (eq_minus - f_minus);
@@ -112,10 +129,10 @@ struct Trt {
       fk += d_plus + d_minus;
       fo += d_plus - d_minus;
     };
-    pair(f[1], f[3], kW1, ux, fx);
-    pair(f[2], f[4], kW1, uy, fy);
-    pair(f[5], f[7], kW2, ux + uy, fx + fy);
-    pair(f[6], f[8], kW2, uy - ux, fy - fx);
+    pair(f[1], f[3], kW1, ux, mx, fx);
+    pair(f[2], f[4], kW1, uy, my, fy);
+    pair(f[5], f[7], kW2, ux + uy, mx + my, fx + fy);
+    pair(f[6], f[8], kW2, uy - ux, my - mx, fy - fx);
   }
 };
 
@@ -320,7 +337,19 @@ struct Rr {
     // Post-collision Hermite coefficients: the trace of A with the bulk rate, the rest with omega.
     const T trace = keep_bulk * (axx + ayy), deviator = keep * (axx - ayy);
     T pxx = exx + 0.5 * (trace + deviator), pyy = eyy + 0.5 * (trace - deviator), pxy = exy + keep * axy;
-    T px = rux, py = ruy;  // momentum after the collision: rho u (+ F/2 when forced)
+    // Momentum after the collision: rho u (+ F/2 when forced). In float it is taken from the populations'
+    // own sum, j + F/2: there rho (j / rho) differs from j by a rounding every step, which lowers the
+    // viscosity as tau -> 1/2 (Taylor-Green at tau - 1/2 = 1.2e-5: nu_eff / nu 0.86, and 1.001 with j
+    // itself; docs/kernel-notes.md). Double keeps rho u, whose rounding is 1e-16.
+    T px = rux, py = ruy;
+    if constexpr (std::is_same_v<T, Float8>) {
+      px = f[1] - f[3] + f[5] - f[6] - f[7] + f[8];
+      py = f[2] - f[4] + f[5] + f[6] - f[7] - f[8];
+      if constexpr (kForced) {
+        px += 0.5 * fx;
+        py += 0.5 * fy;
+      }
+    }
     if constexpr (kForced) {
       const T g = 1.0 - 0.5 * w, gb = 1.0 - 0.5 * wb;
       const T gxx = 2.0 * ux * fx, gyy = 2.0 * uy * fy;

@@ -25,7 +25,7 @@ using CollisionModel = std::variant<Bgk, Trt, Mrt, Rr>;
 struct FluidParams {
   CollisionModel collision = Bgk{1.0};
   double force_x = 0.0, force_y = 0.0;       // body force per cell (lattice units), Guo forcing
-  Precision precision = Precision::kDouble;  // of the stored populations; the kernels compute in double
+  Precision precision = Precision::kDouble;  // of the stored populations and the bulk kernel's arithmetic
 };
 
 /// Macroscopic state of one cell, lattice units.

@@ -1,7 +1,8 @@
 // Storage of the D2Q9 populations of one rank: structure of arrays, one plane per direction, x fastest,
 // with a one-cell halo all round. Two copies (A-B pattern): the current post-collision state and the
 // buffer the next step writes into. Stored values are f_k - w_k (see collision.hpp), in double or in single
-// precision (fluid.precision; the kernels compute in double either way: docs/model.md §2.2).
+// precision (fluid.precision; the bulk kernel computes in the stored precision: lanes.hpp, docs/model.md
+// §2.2).
 #pragma once
 
 #include <array>
@@ -48,7 +49,7 @@ enum class Precision { kDouble, kSingle };
 inline constexpr core::NameTable<Precision, 2> kPrecisions{{
     {"double", Precision::kDouble, "8-byte populations: 144 B per cell update"},
     {"single", Precision::kSingle,
-     "4-byte populations stored as f - w, computed in double: 72 B per cell update (docs/model.md §2.2)"},
+     "4-byte populations stored as f - w, computed in float: 72 B per cell update (docs/model.md §2.2)"},
 }};
 static_assert(core::names_are_unique(kPrecisions));
 

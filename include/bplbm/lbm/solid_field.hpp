@@ -19,6 +19,7 @@
 
 #include "bplbm/lbm/collision.hpp"
 #include "bplbm/lbm/d2q9.hpp"
+#include "bplbm/lbm/lanes.hpp"
 #include "bplbm/lbm/momentum_rounding.hpp"
 
 namespace bplbm::lbm {
@@ -71,10 +72,10 @@ namespace detail {
 /// All nine shifted equilibria at once, by opposite pairs (f_k^eq and f_-k^eq share their symmetric part):
 /// about half the operations of nine equilibrium_shifted() calls, equal to them to round-off.
 template <class T>
-[[gnu::always_inline]] inline void equilibria_t(T rho, T ux, T uy, T* eq) {
+[[gnu::always_inline]] inline void equilibria_t(T drho, T rho, T ux, T uy, T* eq) {
   using namespace d2q9;
   const T usq = 1.5 * (ux * ux + uy * uy);
-  const T base = rho - 1.0;
+  const T base = drho;  // rho - 1, not made from rho: in float, 1 + drho keeps only drho's first digits
   const T rho3 = 3.0 * rho, rho45 = 4.5 * rho;
   eq[0] = kW0 * (base - rho * usq);
   auto pair = [&](int k, int o, double w, T eu) {
@@ -104,10 +105,6 @@ template <class V>
   usx = V{} + (field.ux[s] - field.omega[s] * (y - field.y[s]));
   usy = field.uy[s] + field.omega[s] * (x - field.x[s]);
 }
-
-/// The number of lanes of the vector type V.
-template <class V>
-inline constexpr int kLanesOf = static_cast<int>(sizeof(V) / sizeof(double));
 
 /// {0, 1, 2, ...}: each lane's index.
 template <class V>
@@ -149,24 +146,24 @@ struct OneSolidLanes {
 
 /// The momentum of consecutive vectors of one solid, summed lane-wise before it is added to the solid's
 /// (one horizontal sum per run of a solid instead of one per vector); each cell's value rounded first
-/// (rounded_momentum), so that every sum is exact.
-template <class V>
+/// (rounded_momentum), so that every sum is exact. Summed in double in either precision.
 struct MomentumRun {
   std::int32_t solid = -1;
-  V fx{}, fy{}, torque{};
-  void add(SolidField& field, std::int32_t id, const V& gx, const V& gy, const V& gt) {
+  Vec8 fx{}, fy{}, torque{};
+  template <class V>
+  [[gnu::always_inline]] void add(SolidField& field, std::int32_t id, const V& gx, const V& gy, const V& gt) {
     if (solid != id) {
       flush(field);
       solid = id;
     }
-    fx += rounded_momentum(gx);
-    fy += rounded_momentum(gy);
-    torque += rounded_momentum(gt);
+    fx += rounded_momentum(as_doubles(gx));
+    fy += rounded_momentum(as_doubles(gy));
+    torque += rounded_momentum(as_doubles(gt));
   }
   void flush(SolidField& field) {
     if (solid < 0) return;
     double sx = 0.0, sy = 0.0, st = 0.0;
-    for (int l = 0; l < static_cast<int>(sizeof(V) / sizeof(double)); ++l) {
+    for (int l = 0; l < kLanes; ++l) {
       sx += fx[l];
       sy += fy[l];
       st += torque[l];
@@ -176,7 +173,7 @@ struct MomentumRun {
     out[1] += sy;
     out[2] += st;
     solid = -1;
-    fx = fy = torque = V{};
+    fx = fy = torque = Vec8{};
   }
 };
 
@@ -184,10 +181,10 @@ struct MomentumRun {
 /// velocity and each cell's own density, the solid taking j - rho U_s per cell (interior_collide()), as
 /// field_collide8() does for them.
 template <class V>
-[[gnu::always_inline]] inline void interior_collide8(V* f, SolidField& field, MomentumRun<V>& run,
+[[gnu::always_inline]] inline void interior_collide8(V* f, SolidField& field, MomentumRun& run,
                                                      std::int32_t id, std::int64_t i0, std::int64_t j) {
   const detail::OneSolidLanes<V> c(field, id, i0, j, f);
-  detail::equilibria_t(c.rho, c.usx, c.usy, f);
+  detail::equilibria_t(c.drho, c.rho, c.usx, c.usy, f);
   const V gx = c.jx - c.rho * c.usx, gy = c.jy - c.rho * c.usy;
   run.add(field, id, gx, gy, c.torque(field, gx, gy));
 }
@@ -226,9 +223,9 @@ template <class V, class M, class Op, bool kForced>
   const V uf = ux * fx + uy * fy;
   if constexpr (std::is_same_v<Op, Trt>) {
     const V one = V{} + 1.0;
-    const V ws = is_inner ? one : w;  // B, and 1 in inner lanes
-    const V a = is_inner ? one : (1.0 - w) * op.omega_plus;
-    const V b = is_inner ? -one : (1.0 - w) * op.omega_minus;
+    const V ws = select(is_inner, one, w);  // B, and 1 in inner lanes
+    const V a = select(is_inner, one, (1.0 - w) * op.omega_plus);
+    const V b = select(is_inner, -one, (1.0 - w) * op.omega_minus);
     // Per pair, with P and M the pair's equilibrium parts (P = w_k (base + 4.5 ram eu_f^2 + 4.5 rw eu_s^2),
     // M = 3 w_k rho ((b + B) eu_f + B eu_s)): f_k += p + m and f_o += p - m become
     // f_k = alpha f_k + beta f_o + (P + M) and f_o = alpha f_o + beta f_k + (P - M), alpha = 1 - a/2 - md,
@@ -279,7 +276,7 @@ template <class V, class M, class Op, bool kForced>
     const V sxx = rsx * usx, syy = rsy * usy, fxx = rux * ux, fyy = ruy * uy;
     const V third = drho * (1.0 / 3.0);
     auto blend = [&](const V& fluid, const V& solid, const V& inner) {
-      return is_inner ? inner : fluid + w * (solid - fluid);
+      return select(is_inner, inner, fluid + w * (solid - fluid));
     };
     const Moments m{drho,
                     blend(mf.px, (rsx + rux) - jx, rsx),
@@ -295,14 +292,13 @@ template <class V, class M, class Op, bool kForced>
   } else {
     const V pre[kQ] = {f[0], f[1], f[2], f[3], f[4], f[5], f[6], f[7], f[8]};
     bool all_solid = true;
-    for (int l = 0; l < static_cast<int>(sizeof(V) / sizeof(double)); ++l)
-      all_solid = all_solid && w[l] == 1.0;
+    for (int l = 0; l < kLanesOf<V>; ++l) all_solid = all_solid && w[l] == 1.0;
     if (!all_solid) op.template collide<kForced>(f, fx, fy);  // f: the fluid collision
     {
       const V eq_s0 = kW0 * (drho - rho * usq_s), eq_f0 = kW0 * (drho - rho * usq_f);
       const V fluid_delta = f[0] - pre[0];
       const V out = pre[0] + (fluid_delta + w * ((eq_s0 - eq_f0) - fluid_delta));
-      f[0] = is_inner ? eq_s0 : out;
+      f[0] = select(is_inner, eq_s0, out);
     }
     // On a pair its symmetric part is S = eq_s^+ - eq_f^+, its antisymmetric part A = eq_s^- + eq_f^- -
     // (f_k - f_o); the blend is made on the parts.
@@ -315,16 +311,16 @@ template <class V, class M, class Op, bool kForced>
       const V d_plus = 0.5 * ((f[k] - pre[k]) + (f[o] - pre[o]));
       const V d_minus = 0.5 * ((f[k] - pre[k]) - (f[o] - pre[o]));
       const V p = d_plus + w * (sym - d_plus), m = d_minus + w * (anti - d_minus);
-      f[k] = is_inner ? eqs_plus + eqs_minus : pre[k] + (p + m);
-      f[o] = is_inner ? eqs_plus - eqs_minus : pre[o] + (p - m);
+      f[k] = select(is_inner, eqs_plus + eqs_minus, pre[k] + (p + m));
+      f[o] = select(is_inner, eqs_plus - eqs_minus, pre[o] + (p - m));
     };
     pair(1, 3, kW1, usx, ux);
     pair(2, 4, kW1, usy, uy);
     pair(5, 7, kW2, usx + usy, ux + uy);
     pair(6, 8, kW2, usy - usx, uy - ux);
   }
-  gx = is_inner ? jx - rho * usx : w * (2.0 * jx - rho * (usx + ux));
-  gy = is_inner ? jy - rho * usy : w * (2.0 * jy - rho * (usy + uy));
+  gx = select(is_inner, jx - rho * usx, w * (2.0 * jx - rho * (usx + ux)));
+  gy = select(is_inner, jy - rho * usy, w * (2.0 * jy - rho * (usy + uy)));
 }
 
 /// Lane l's bit, one per lane: {1, 2, 4, ...}.
@@ -333,6 +329,13 @@ template <class M>
   M m{};
   for (int l = 0; l < static_cast<int>(sizeof(M) / sizeof(m[0])); ++l) m[l] = std::int64_t{1} << l;
   return m;
+}
+
+/// The mask of the lanes whose bit is set in `bits` (bit l: lane l).
+template <class M>
+[[gnu::always_inline]] inline M lanes_of_bits(unsigned bits) {
+  using Lane = std::remove_cv_t<std::remove_reference_t<decltype(M{}[0])>>;
+  return (lane_bits<M>() & static_cast<Lane>(bits)) != 0;
 }
 
 /// Whether a run of one solid's edge is collided as two halves of four lanes: where the vectors hold four
@@ -352,10 +355,10 @@ template <class V, class M, class Op, bool kForced>
                                                    const SolidField& field, std::int32_t id, unsigned inner,
                                                    std::ptrdiff_t c, std::int64_t i0, std::int64_t j, V& gx,
                                                    V& gy, V& gt) {
-  const M is_inner = (lane_bits<M>() & static_cast<std::int64_t>(inner)) != 0;
+  const M is_inner = lanes_of_bits<M>(inner);
   const detail::OneSolidLanes<V> l(field, id, i0, j, f);
   V w;
-  __builtin_memcpy(&w, &field.weight[static_cast<std::size_t>(c)], sizeof(V));
+  load_lanes(&field.weight[static_cast<std::size_t>(c)], w);
   psm_collide8<V, M, Op, kForced>(f, op, fx, fy, l.drho, l.rho, l.jx, l.jy, l.usx, l.usy, w, is_inner, gx,
                                   gy);
   gt = l.torque(field, gx, gy);
@@ -365,13 +368,13 @@ template <class V, class M, class Op, bool kForced>
 /// one_solid_lanes(), in two halves where kHalvedEdges; the solid takes the momentum of the eight.
 template <class V, class M, class Op, bool kForced>
 [[gnu::always_inline]] inline void one_solid_collide8(V* f, const Op& op, double fx, double fy,
-                                                      SolidField& field, MomentumRun<V>& run,
-                                                      std::ptrdiff_t c, std::int64_t i0, std::int64_t j,
+                                                      SolidField& field, MomentumRun& run, std::ptrdiff_t c,
+                                                      std::int64_t i0, std::int64_t j,
                                                       std::int32_t run_class) {
   const std::int32_t id = SolidField::run_solid(run_class);
   const unsigned inner = SolidField::run_inner(run_class);
   V gx, gy, gt;
-  if constexpr (kHalvedEdges && detail::kLanesOf<V> == 8) {
+  if constexpr (kHalvedEdges && std::is_same_v<V, Vec8>) {
     using H = double __attribute__((vector_size(32)));
     using HM = std::int64_t __attribute__((vector_size(32)));
     H lo[d2q9::kQ], hi[d2q9::kQ];
@@ -415,27 +418,27 @@ template <class V, class M, class Op, bool kForced>
 /// the momentum of its lanes.
 template <class V, class M, class Op, bool kForced>
 [[gnu::always_inline]] inline void two_solid_collide8(V* f, const Op& op, double fx, double fy,
-                                                      SolidField& field, MomentumRun<V>& run,
+                                                      SolidField& field, MomentumRun& run,
                                                       const SolidField::TwoSolids& two, std::ptrdiff_t c,
                                                       std::int64_t i0, std::int64_t j) {
-  const M bits = lane_bits<M>();
-  const M is_inner = (bits & static_cast<std::int64_t>(two.inner)) != 0;
-  const M in_first = (bits & static_cast<std::int64_t>(two.first_lanes)) != 0;
-  const M in_second = (bits & static_cast<std::int64_t>(two.second_lanes)) != 0;
+  const M is_inner = lanes_of_bits<M>(two.inner);
+  const M in_first = lanes_of_bits<M>(two.first_lanes);
+  const M in_second = lanes_of_bits<M>(two.second_lanes);
   const std::size_t a = static_cast<std::size_t>(two.first), b = static_cast<std::size_t>(two.second);
   const double y = static_cast<double>(field.ys + j) + 0.5;
   const V x = detail::lane_centres<V>(field, i0);
-  const V sx = in_first ? V{} + field.x[a] : V{} + field.x[b];
-  const V sy = in_first ? V{} + field.y[a] : V{} + field.y[b];
-  const V som = in_first ? V{} + field.omega[a] : V{} + field.omega[b];
-  const V sux = in_first ? V{} + field.ux[a] : V{} + field.ux[b];
-  const V suy = in_first ? V{} + field.uy[a] : V{} + field.uy[b];
+  const V sx = select(in_first, V{} + field.x[a], V{} + field.x[b]);
+  const V sy = select(in_first, V{} + field.y[a], V{} + field.y[b]);
+  const V som = select(in_first, V{} + field.omega[a], V{} + field.omega[b]);
+  const V sux = select(in_first, V{} + field.ux[a], V{} + field.ux[b]);
+  const V suy = select(in_first, V{} + field.uy[a], V{} + field.uy[b]);
   V w;
-  __builtin_memcpy(&w, &field.weight[static_cast<std::size_t>(c)], sizeof(V));
+  load_lanes(&field.weight[static_cast<std::size_t>(c)], w);
   V gx, gy, gt;
   psm_lanes_collide8<V, M, Op, kForced>(f, op, fx, fy, x, y, sx, sy, sux, suy, som, w, is_inner, gx, gy, gt);
-  run.add(field, two.first, in_first ? gx : V{}, in_first ? gy : V{}, in_first ? gt : V{});
-  run.add(field, two.second, in_second ? gx : V{}, in_second ? gy : V{}, in_second ? gt : V{});
+  run.add(field, two.first, select(in_first, gx, V{}), select(in_first, gy, V{}), select(in_first, gt, V{}));
+  run.add(field, two.second, select(in_second, gx, V{}), select(in_second, gy, V{}),
+          select(in_second, gt, V{}));
 }
 
 /// Eight cell codes as one GCC vector.
@@ -452,13 +455,13 @@ using Codes8 = std::int32_t __attribute__((vector_size(32)));
 /// motion, gathered, and the momentum given solid by solid, one masked sum each.
 template <class V, class M, class Op, bool kForced>
 [[gnu::always_inline]] inline void field_collide8(V* f, const Op& op, double fx, double fy, SolidField& field,
-                                                  MomentumRun<V>& run, std::ptrdiff_t c, std::int64_t i0,
+                                                  MomentumRun& run, std::ptrdiff_t c, std::int64_t i0,
                                                   std::int64_t j, int lanes) {
   Codes8 code32;
   V w;
   if (lanes == 8) {
     __builtin_memcpy(&code32, &field.code[static_cast<std::size_t>(c)], sizeof(code32));
-    __builtin_memcpy(&w, &field.weight[static_cast<std::size_t>(c)], sizeof(V));
+    load_lanes(&field.weight[static_cast<std::size_t>(c)], w);
   } else {
     for (int l = 0; l < 8; ++l) {
       code32[l] = l < lanes ? field.code[static_cast<std::size_t>(c + l)] : SolidField::kNone;
@@ -495,10 +498,11 @@ template <class V, class M, class Op, bool kForced>
   // Each solid of the vector takes the sum of its lanes.
   while (solid_bits != 0) {
     const int l = __builtin_ctz(solid_bits);
-    const std::int64_t s = id[l];
+    const auto s = id[l];
     const M mine = is_solid & (id == s);
     for (int k = 0; k < 8; ++k) solid_bits &= ~(static_cast<unsigned>(mine[k] != 0) << k);
-    run.add(field, static_cast<std::int32_t>(s), mine ? gx : V{}, mine ? gy : V{}, mine ? gt : V{});
+    run.add(field, static_cast<std::int32_t>(s), select(mine, gx, V{}), select(mine, gy, V{}),
+            select(mine, gt, V{}));
   }
 }
 

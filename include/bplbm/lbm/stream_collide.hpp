@@ -1,7 +1,7 @@
 // Fused stream-collide kernels (pull scheme). Kernel header: no MPI, no I/O, no allocation.
 //
 // Bytes per cell update: 9 populations read + 9 written = 144 B in double precision (72 B in single, where
-// the populations are stored as float and computed in double); this is the model behind the roofline MLUPS =
+// the populations are stored and computed as float: lanes.hpp); this is the model behind the roofline MLUPS =
 // STREAM-copy bandwidth / 144 B (README, "Performance"). Where the CPU has AVX-512 the vector stores bypass
 // the cache (rows are 64-byte aligned), so, unlike STREAM copy, no line is read before it is written: real
 // traffic is the counted 144 B, not 216 B, and the ratio to STREAM can exceed 1.
@@ -15,6 +15,7 @@
 #endif
 
 #include "bplbm/lbm/d2q9.hpp"
+#include "bplbm/lbm/lanes.hpp"
 #include "bplbm/lbm/populations.hpp"
 #include "bplbm/lbm/solid_field.hpp"
 #include "bplbm/lbm/zou_he.hpp"
@@ -35,35 +36,28 @@ inline void pull(const ConstPlanesOf<T>& src, std::ptrdiff_t c, std::ptrdiff_t s
   for (int k = 0; k < d2q9::kQ; ++k) f[k] = src[k][c + offset[k]];
 }
 
-/// Eight doubles as one GCC vector: the kernel computes eight cells per operation (AVX-512 with
-/// -march=native, split into narrower instructions elsewhere). The collision code is the same template for
-/// double and Vec8, but GCC may contract its a * b + c into FMAs (C++'s default -ffp-contract=fast)
-/// differently in the two instantiations, so every bulk cell, the row's last ones included, is collided as a
-/// lane: a cell's lane within its vector does not change how it rounds, and results do not depend on where
-/// a decomposition cuts the rows (regression decomposition_bitwise checks it on 1-4 ranks).
-using Vec8 = double __attribute__((vector_size(64)));
-inline constexpr int kLanes = 8;
-/// Software prefetch distance, in cells (2 KiB ahead in every stream): the collision keeps the core busy long
-/// enough that hardware prefetching alone leaves memory idle (measurements: docs/kernel-notes.md).
-inline constexpr std::ptrdiff_t kPrefetchCells = 256;
+// The kernels compute eight cells per operation (lanes.hpp: Vec8 in double, Float8 in single). The collision
+// code is the same template for one cell and for eight, but GCC may contract its a * b + c into FMAs (C++'s
+// default -ffp-contract=fast) differently in the two instantiations, so every bulk cell, the row's last ones
+// included, is collided as a lane: a cell's lane within its vector does not change how it rounds, and
+// results do not depend on where a decomposition cuts the rows (regression decomposition_bitwise checks it
+// on 1-4 ranks).
 
-/// Eight floats: the stored form of eight cells' population in single precision.
-using Vec8f = float __attribute__((vector_size(32)));
+/// Software prefetch distance, in cells of T: 2 KiB ahead in every stream (256 cells in double, 512 in
+/// single). The collision keeps the core busy long enough that hardware prefetching alone leaves memory
+/// idle (docs/kernel-notes.md).
+template <class T>
+inline constexpr std::ptrdiff_t kPrefetchCellsOf = 2048 / static_cast<std::ptrdiff_t>(sizeof(T));
 
 inline Vec8 load8(const double* p) {
   Vec8 v;
   __builtin_memcpy(&v, p, sizeof(v));
   return v;
 }
-inline Vec8 load8(const float* p) {
-  Vec8f v;
-  __builtin_memcpy(&v, p, sizeof(v));
-  return __builtin_convertvector(v, Vec8);
-}
-inline void store8(double* p, const Vec8& v) { __builtin_memcpy(p, &v, sizeof(v)); }
-inline void store8(float* p, const Vec8& v) {
-  const Vec8f w = __builtin_convertvector(v, Vec8f);
-  __builtin_memcpy(p, &w, sizeof(w));
+inline Float8 load8(const float* p) {
+  Float8 v;
+  __builtin_memcpy(&v.v, p, sizeof(v.v));
+  return v;
 }
 /// Store to an aligned address (64 bytes in double, 32 in single) that bypasses the cache (no read of the
 /// line before it is written).
@@ -71,42 +65,41 @@ inline void stream8(double* p, const Vec8& v) {
 #if defined(__AVX512F__)
   _mm512_stream_pd(p, reinterpret_cast<const __m512d&>(v));
 #else
-  store8(p, v);
+  __builtin_memcpy(p, &v, sizeof(v));
 #endif
 }
-inline void stream8(float* p, const Vec8& v) {
+inline void stream8(float* p, const Float8& v) {
 #if defined(__AVX512F__)
-  const Vec8f w = __builtin_convertvector(v, Vec8f);
-  _mm256_stream_ps(p, reinterpret_cast<const __m256&>(w));
+  _mm256_stream_ps(p, reinterpret_cast<const __m256&>(v.v));
 #else
-  store8(p, v);
+  __builtin_memcpy(p, &v.v, sizeof(v.v));
 #endif
 }
 
 /// Gathers the populations streaming into the eight cells from plane offset c (pull), and hints the
-/// cache lines kPrefetchCells ahead in every stream.
-template <class T>
+/// cache lines kPrefetchCellsOf<T> ahead in every stream.
+template <class T, class V>
 [[gnu::always_inline]] inline void pull8(const ConstPlanesOf<T>& src, std::ptrdiff_t c,
-                                         const std::array<std::ptrdiff_t, d2q9::kQ>& offset, Vec8* f) {
+                                         const std::array<std::ptrdiff_t, d2q9::kQ>& offset, V* f) {
   for (int k = 0; k < d2q9::kQ; ++k) {
     f[k] = load8(src[k] + c + offset[k]);
-    __builtin_prefetch(src[k] + c + offset[k] + kPrefetchCells, 0, 0);  // a hint: never faults
+    __builtin_prefetch(src[k] + c + offset[k] + kPrefetchCellsOf<T>, 0, 0);  // a hint: never faults
   }
 }
 
 /// pull8() for the n < 8 cells from plane offset c (a row's last ones), the other lanes zero (a state at
 /// rest: rho = 1, u = 0).
-template <class T>
+template <class T, class V>
 inline void pull_partial8(const ConstPlanesOf<T>& src, std::ptrdiff_t c, int n,
-                          const std::array<std::ptrdiff_t, d2q9::kQ>& offset, Vec8* f) {
+                          const std::array<std::ptrdiff_t, d2q9::kQ>& offset, V* f) {
   for (int k = 0; k < d2q9::kQ; ++k) {
-    f[k] = Vec8{};
+    f[k] = V{};
     for (int l = 0; l < n; ++l) f[k][l] = src[k][c + l + offset[k]];
   }
 }
 /// Stores the first n lanes of f at plane offset c.
-template <class T>
-inline void store_partial8(const PlanesOf<T>& dst, std::ptrdiff_t c, int n, const Vec8* f) {
+template <class T, class V>
+inline void store_partial8(const PlanesOf<T>& dst, std::ptrdiff_t c, int n, const V* f) {
   for (int k = 0; k < d2q9::kQ; ++k)
     for (int l = 0; l < n; ++l) dst[k][c + l] = static_cast<T>(f[k][l]);
 }
@@ -156,13 +149,14 @@ template <class Op, bool kForced, class T>
 void stream_collide_rows(const ConstPlanesOf<T>& src, const PlanesOf<T>& dst, const LocalGrid& g,
                          std::int64_t j0, std::int64_t j1, const Op& op, double fx, double fy,
                          const std::vector<ZouHeNode>& nodes) {
+  using V = typename LanesOf<T>::V;
   const auto offset = pull_offsets(g.stride);
   NodeCursor node(nodes, g.index(0, j0));
   for (std::int64_t j = j0; j < j1; ++j) {
     const std::ptrdiff_t row = g.index(0, j), end = row + g.xm;
     std::ptrdiff_t c = row;
     for (; c + kLanes <= end; c += kLanes) {
-      Vec8 f[9];
+      V f[9];
       pull8(src, c, offset, f);
       op.template collide<kForced>(f, fx, fy);
       if (node.at(c, kLanes)) node.set<Op, kForced>(src, c, kLanes, g.stride, op, fx, fy, f);
@@ -173,7 +167,7 @@ void stream_collide_rows(const ConstPlanesOf<T>& src, const PlanesOf<T>& dst, co
       // same vector code, so that where a decomposition cuts the rows does not change how a cell rounds
       // (the compiler may contract a * b + c differently in the one-cell and eight-cell instantiations).
       const int n = static_cast<int>(end - c);
-      Vec8 f[9];
+      V f[9];
       pull_partial8(src, c, n, offset, f);
       op.template collide<kForced>(f, fx, fy);
       if (node.at(c, n)) node.set<Op, kForced>(src, c, n, g.stride, op, fx, fy, f);
@@ -185,8 +179,6 @@ void stream_collide_rows(const ConstPlanesOf<T>& src, const PlanesOf<T>& dst, co
 #endif
 }
 
-using Mask8 = std::int64_t __attribute__((vector_size(64)));
-
 /// stream_collide_rows() with a solid field, run by run of eight cells (SolidField::runs): a stretch of
 /// fluid runs as stream_collide_rows() does, one solid's edge by one_solid_collide8(), its deep interior
 /// by interior_collide8(), runs of two solids by two_solid_collide8(), of more by field_collide8(); the row's
@@ -196,11 +188,13 @@ template <class Op, bool kForced, class T>
 void stream_collide_rows_field(const ConstPlanesOf<T>& src, const PlanesOf<T>& dst, const LocalGrid& g,
                                std::int64_t j0, std::int64_t j1, const Op& op, double fx, double fy,
                                SolidField& field, const std::vector<ZouHeNode>& nodes) {
+  using V = typename LanesOf<T>::V;
+  using M = typename LanesOf<T>::M;
   const auto offset = pull_offsets(g.stride);
   NodeCursor node(nodes, g.index(0, j0));
   for (std::int64_t j = j0; j < j1; ++j) {
     const std::ptrdiff_t row = g.index(0, j), end = row + g.xm;
-    MomentumRun<Vec8> run;
+    MomentumRun run;
     const std::int32_t* runs = field.runs.data() + j * field.runs_per_row;
     const std::ptrdiff_t full = g.xm / kLanes;
     for (std::ptrdiff_t r = 0; r < full;) {
@@ -209,8 +203,8 @@ void stream_collide_rows_field(const ConstPlanesOf<T>& src, const PlanesOf<T>& d
           const std::ptrdiff_t c = row + r * kLanes;
           // The weights are hinted at every run, as one more stream, so that a grain's edge does not wait
           // on its weight line from memory (docs/kernel-notes.md).
-          __builtin_prefetch(field.weight.data() + c + kPrefetchCells, 0, 0);
-          Vec8 f[9];
+          __builtin_prefetch(field.weight.data() + c + kPrefetchCellsOf<double>, 0, 0);
+          V f[9];
           pull8(src, c, offset, f);
           op.template collide<kForced>(f, fx, fy);
           if (node.at(c, kLanes)) node.set<Op, kForced>(src, c, kLanes, g.stride, op, fx, fy, f);
@@ -221,17 +215,17 @@ void stream_collide_rows_field(const ConstPlanesOf<T>& src, const PlanesOf<T>& d
       const std::int32_t run_class = runs[r];
       const std::ptrdiff_t c = row + r * kLanes;
       if (run_class == SolidField::kMixedRun)
-        __builtin_prefetch(field.code.data() + c + kPrefetchCells, 0, 0);
-      __builtin_prefetch(field.weight.data() + c + kPrefetchCells, 0, 0);
-      Vec8 f[9];
+        __builtin_prefetch(field.code.data() + c + kPrefetchCellsOf<double>, 0, 0);
+      __builtin_prefetch(field.weight.data() + c + kPrefetchCellsOf<double>, 0, 0);
+      V f[9];
       pull8(src, c, offset, f);
       if (run_class >= 0) {  // one solid's edge
-        one_solid_collide8<Vec8, Mask8, Op, kForced>(f, op, fx, fy, field, run, c, c - row, j, run_class);
+        one_solid_collide8<V, M, Op, kForced>(f, op, fx, fy, field, run, c, c - row, j, run_class);
       } else if (run_class == SolidField::kTwoSolidRun) {
         const SolidField::TwoSolids& two = field.pairs[static_cast<std::size_t>(j * field.runs_per_row + r)];
-        two_solid_collide8<Vec8, Mask8, Op, kForced>(f, op, fx, fy, field, run, two, c, c - row, j);
+        two_solid_collide8<V, M, Op, kForced>(f, op, fx, fy, field, run, two, c, c - row, j);
       } else if (run_class == SolidField::kMixedRun) {
-        field_collide8<Vec8, Mask8, Op, kForced>(f, op, fx, fy, field, run, c, c - row, j, kLanes);
+        field_collide8<V, M, Op, kForced>(f, op, fx, fy, field, run, c, c - row, j, kLanes);
       } else {  // one solid's deep interior
         interior_collide8(f, field, run, SolidField::interior_id(run_class), c - row, j);
       }
@@ -242,9 +236,9 @@ void stream_collide_rows_field(const ConstPlanesOf<T>& src, const PlanesOf<T>& d
     const std::ptrdiff_t c = row + full * kLanes;
     if (c < end) {
       const int n = static_cast<int>(end - c);
-      Vec8 f[9];
+      V f[9];
       pull_partial8(src, c, n, offset, f);
-      field_collide8<Vec8, Mask8, Op, kForced>(f, op, fx, fy, field, run, c, c - row, j, n);
+      field_collide8<V, M, Op, kForced>(f, op, fx, fy, field, run, c, c - row, j, n);
       if (node.at(c, n)) node.set<Op, kForced>(src, c, n, g.stride, op, fx, fy, f);
       store_partial8(dst, c, n, f);
     }
