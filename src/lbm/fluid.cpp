@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 #include <vector>
 
@@ -113,6 +114,8 @@ void Fluid::stream_collide_planes(PopulationsOf<T>& populations) {
   const PlanesOf<T>& dst = populations.next();
   const double fx = params_.force_x, fy = params_.force_y;
   const std::vector<ZouHeNode>& nodes = boundaries_.zou_he_nodes();
+  std::optional<FlushSubnormals> flush;  // the float kernel only (lanes.hpp)
+  if constexpr (std::is_same_v<T, float>) flush.emplace();
   std::visit(
       [&](const auto& op) {
         using Op = std::decay_t<decltype(op)>;

@@ -118,6 +118,24 @@ template <class H>
   __builtin_memcpy(&out, p, sizeof(out));
 }
 
+/// While it lives, float and double results below the smallest normal number are flushed to zero and such
+/// inputs read as zero (MXCSR's FTZ and DAZ bits); restored after. The float kernel runs under it: a
+/// fluid near rest has departures whose products fall below float's 1.2e-38, and the CPU takes a slow,
+/// microcoded path for every subnormal (docs/kernel-notes.md). Double never comes near 2.2e-308 here.
+class FlushSubnormals {
+ public:
+#if defined(__SSE2__)
+  FlushSubnormals() : saved_(_mm_getcsr()) { _mm_setcsr(saved_ | 0x8040u); }
+  ~FlushSubnormals() { _mm_setcsr(saved_); }
+
+ private:
+  unsigned saved_;
+#endif
+ public:
+  FlushSubnormals(const FlushSubnormals&) = delete;
+  FlushSubnormals& operator=(const FlushSubnormals&) = delete;
+};
+
 /// The lanes as doubles (the solids' momentum is summed in double: MomentumRun).
 [[gnu::always_inline]] inline Vec8 as_doubles(const Vec8& x) { return x; }
 [[gnu::always_inline]] inline Vec8 as_doubles(const Float8& x) { return __builtin_convertvector(x.v, Vec8); }
