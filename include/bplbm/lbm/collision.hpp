@@ -32,6 +32,21 @@ inline constexpr core::NameTable<CollisionOperator, 4> kCollisionOperators{{
 }};
 static_assert(core::names_are_unique(kCollisionOperators));
 
+/// rho u as the collisions take it, from the populations' momentum j, the force component f (added as f / 2
+/// when kForced) and the rho and u made from them. In float it is j (+ f / 2) itself: rho (j / rho) differs
+/// from it by a rounding every step, and that bias lowered the viscosity by 14 % at tau - 1/2 = 1.2e-5
+/// (Taylor-Green; docs/kernel-notes.md). Double keeps rho u, whose rounding is 1e-16, so that its results
+/// stay bit for bit as they were.
+template <bool kForced, class T>
+[[gnu::always_inline]] inline T momentum_of(const T& j, double f, const T& rho, const T& u) {
+  if constexpr (std::is_same_v<T, Float8>) {
+    if constexpr (kForced) return j + 0.5 * f;
+    return j;
+  } else {
+    return rho * u;
+  }
+}
+
 /// BGK, single relaxation time (Bhatnagar, Gross & Krook 1954; Wang et al. 2019, eq. 9). omega = 1 / tau.
 struct Bgk {
   double omega;
@@ -87,8 +102,10 @@ struct Trt {
     const T drho = f[0] + f[1] + f[2] + f[3] + f[4] + f[5] + f[6] + f[7] + f[8];
     const T rho = 1.0 + drho;
     const T inv_rho = 1.0 / rho;
-    T ux = (f[1] - f[3] + f[5] - f[6] - f[7] + f[8]) * inv_rho;
-    T uy = (f[2] - f[4] + f[5] + f[6] - f[7] - f[8]) * inv_rho;
+    const T jx = f[1] - f[3] + f[5] - f[6] - f[7] + f[8];
+    const T jy = f[2] - f[4] + f[5] + f[6] - f[7] - f[8];
+    T ux = jx * inv_rho;
+    T uy = jy * inv_rho;
     if constexpr (kForced) {
       ux += 0.5 * fx * inv_rho;
       uy += 0.5 * fy * inv_rho;
@@ -96,17 +113,8 @@ struct Trt {
     const T usq = 1.5 * (ux * ux + uy * uy);
     const double sp = 1.0 - 0.5 * omega_plus, sm = 1.0 - 0.5 * omega_minus;
     const T uf = ux * fx + uy * fy;
-    // The antisymmetric equilibria's rho u: in float the populations' own momentum j + F/2, since rho (j /
-    // rho) differs from it by a rounding every step (Rr::post_collision); in double rho u.
-    T mx = rho * ux, my = rho * uy;
-    if constexpr (std::is_same_v<T, Float8>) {
-      mx = f[1] - f[3] + f[5] - f[6] - f[7] + f[8];
-      my = f[2] - f[4] + f[5] + f[6] - f[7] - f[8];
-      if constexpr (kForced) {
-        mx += 0.5 * fx;
-        my += 0.5 * fy;
-      }
-    }
+    // The antisymmetric equilibria's rho u (used in float only: momentum_of).
+    const T mx = momentum_of<kForced>(jx, fx, rho, ux), my = momentum_of<kForced>(jy, fy, rho, uy);
     // Rest population: purely symmetric.
     f[0] += omega_plus * (kW0 * (drho - rho * usq) - f[0]);
     if constexpr (kForced) f[0] += sp * kW0 * (-3.0 * uf);
@@ -318,8 +326,9 @@ struct Rr {
   /// momentum j and the equilibrium velocity u (= (j + F/2) / rho) made from them by the caller.
   template <bool kForced, class T>
   [[gnu::always_inline]] inline RawMoments<T> post_collision(const T* f, const T& drho, const T& rho,
-                                                             const T& inv_rho, const T& ux, const T& uy,
-                                                             double fx, double fy) const {
+                                                             const T& inv_rho, const T& jx, const T& jy,
+                                                             const T& ux, const T& uy, double fx,
+                                                             double fy) const {
     // Second raw moments of the shifted populations (the weights' own are 1/3, 1/3, 0), and the
     // non-equilibrium Hermite coefficients: sum (e_x^2 - 1/3) f - rho ux^2 = m_xx - drho / 3 - rho ux^2.
     const T diag = f[5] + f[6] + f[7] + f[8];
@@ -337,19 +346,8 @@ struct Rr {
     // Post-collision Hermite coefficients: the trace of A with the bulk rate, the rest with omega.
     const T trace = keep_bulk * (axx + ayy), deviator = keep * (axx - ayy);
     T pxx = exx + 0.5 * (trace + deviator), pyy = eyy + 0.5 * (trace - deviator), pxy = exy + keep * axy;
-    // Momentum after the collision: rho u (+ F/2 when forced). In float it is taken from the populations'
-    // own sum, j + F/2: there rho (j / rho) differs from j by a rounding every step, which lowers the
-    // viscosity as tau -> 1/2 (Taylor-Green at tau - 1/2 = 1.2e-5: nu_eff / nu 0.86, and 1.001 with j
-    // itself; docs/kernel-notes.md). Double keeps rho u, whose rounding is 1e-16.
-    T px = rux, py = ruy;
-    if constexpr (std::is_same_v<T, Float8>) {
-      px = f[1] - f[3] + f[5] - f[6] - f[7] + f[8];
-      py = f[2] - f[4] + f[5] + f[6] - f[7] - f[8];
-      if constexpr (kForced) {
-        px += 0.5 * fx;
-        py += 0.5 * fy;
-      }
-    }
+    // Momentum after the collision: rho u (momentum_of) + F/2 when forced.
+    T px = momentum_of<kForced>(jx, fx, rho, ux), py = momentum_of<kForced>(jy, fy, rho, uy);
     if constexpr (kForced) {
       const T g = 1.0 - 0.5 * w, gb = 1.0 - 0.5 * wb;
       const T gxx = 2.0 * ux * fx, gyy = 2.0 * uy * fy;
@@ -400,7 +398,7 @@ struct Rr {
       ux += 0.5 * fx * inv_rho;
       uy += 0.5 * fy * inv_rho;
     }
-    populations(f, post_collision<kForced>(f, drho, rho, inv_rho, ux, uy, fx, fy));
+    populations(f, post_collision<kForced>(f, drho, rho, inv_rho, jx, jy, ux, uy, fx, fy));
   }
 };
 

@@ -103,19 +103,16 @@ template <>
 #endif
 }
 
-/// Eight lanes from eight doubles in memory (the solid field's weights), as V.
-[[gnu::always_inline]] inline void load_lanes(const double* p, Vec8& out) {
+/// A vector's lanes from as many doubles in memory (the solid field's weights): a GCC vector of doubles
+/// (eight, or four for the halves of an edge on AVX2: one_solid_collide8), or Float8, rounded.
+template <class V>
+[[gnu::always_inline]] inline void load_lanes(const double* p, V& out) {
   __builtin_memcpy(&out, p, sizeof(out));
 }
 [[gnu::always_inline]] inline void load_lanes(const double* p, Float8& out) {
   Vec8 d;
   __builtin_memcpy(&d, p, sizeof(d));
   out.v = __builtin_convertvector(d, Vec8f);
-}
-/// Four lanes (the halves of an edge on AVX2: one_solid_collide8).
-template <class H>
-[[gnu::always_inline]] inline void load_lanes(const double* p, H& out) {
-  __builtin_memcpy(&out, p, sizeof(out));
 }
 
 /// While it lives, float and double results below the smallest normal number are flushed to zero and such
@@ -127,13 +124,12 @@ class FlushSubnormals {
 #if defined(__SSE2__)
   FlushSubnormals() : saved_(_mm_getcsr()) { _mm_setcsr(saved_ | 0x8040u); }
   ~FlushSubnormals() { _mm_setcsr(saved_); }
-
- private:
-  unsigned saved_;
 #endif
- public:
   FlushSubnormals(const FlushSubnormals&) = delete;
   FlushSubnormals& operator=(const FlushSubnormals&) = delete;
+
+ private:
+  [[maybe_unused]] unsigned saved_ = 0;
 };
 
 /// The lanes as doubles (the solids' momentum is summed in double: MomentumRun).

@@ -268,7 +268,7 @@ template <class V, class M, class Op, bool kForced>
     // those of f^eq(U_s) + f^eq(u) less f's: rho U u, rho U u + rho/3 delta, rho U_y / 3, rho U_x / 3
     // and rho/9 + rho |U|^2 / 3 for U = U_s, u. Inner lanes take the moments of f^eq(U_s) itself.
     using Moments = Rr::RawMoments<V>;
-    const Moments mf = op.template post_collision<kForced>(f, drho, rho, inv_rho, ux, uy, fx, fy);
+    const Moments mf = op.template post_collision<kForced>(f, drho, rho, inv_rho, jx, jy, ux, uy, fx, fy);
     const V diag = f[5] + f[6] + f[7] + f[8];
     const V mxx = f[1] + f[3] + diag, myy = f[2] + f[4] + diag, mxy = f[5] - f[6] + f[7] - f[8];
     const V mxxy = f[5] + f[6] - f[7] - f[8], mxyy = f[5] - f[6] - f[7] + f[8];
